@@ -1,0 +1,1 @@
+"""Source shapes and training pairs. Pure functions here; the Ray fan-out sits on top."""

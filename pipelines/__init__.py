@@ -1,0 +1,1 @@
+"""Entry points: short scripts that read a config and call the library."""

@@ -1,0 +1,101 @@
+"""The ``rocnet`` command line. Each subcommand is a thin layer over the library or a pipeline.
+
+Errors in the user's input exit with status 2 and one line on standard error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+EXIT_USAGE = 2
+
+
+def _fmt_transform(t: np.ndarray) -> str:
+    return "\n".join(" ".join(f"{v: .6f}" for v in row) for row in t)
+
+
+def cmd_register(args: argparse.Namespace) -> int:
+    from rocnet.config import PoseConfig, load_config
+    from rocnet.geometry import apply_transform
+    from rocnet.io import read_points, write_points
+    from rocnet.registration import register
+
+    if args.model is None:
+        raise ValueError("--model: no model given (a checkpoint written by training or the demo)")
+    pose = load_config(PoseConfig, args.config, args.override)
+    src, tgt = read_points(args.src), read_points(args.tgt)
+    result = register(src, tgt, args.model, pose=pose, names=(args.src, args.tgt))
+    if args.out:
+        write_points(args.out, apply_transform(src, result.transform))
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print(_fmt_transform(result.transform))
+        status = "ok" if result.success else f"FAILED: {result.reason}"
+        print(
+            f"# {status}; {result.num_matches} matches, {result.inlier_count} inliers, "
+            f"{result.timings['total'] * 1000:.0f} ms",
+            file=sys.stderr,
+        )
+    return 0 if result.success else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="rocnet", description="RoCNet point cloud registration and its pipelines."
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser(
+        "register",
+        help="register SRC onto TGT and print the 4x4 transform",
+        description="Register SRC onto TGT. Reads .ply .pcd .xyz .npy .txt .off (meshes are "
+        "sampled on their surface). Prints the 4x4 transform mapping SRC into TGT's frame. "
+        "Trailing key=value words override PoseConfig fields, e.g. icp=true top_k=128.",
+    )
+    p.add_argument("src")
+    p.add_argument("tgt")
+    p.add_argument("--model", help="checkpoint path (.pt)")
+    p.add_argument("--out", help="write SRC, transformed into TGT's frame, to this file")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--config", help="YAML with pose-estimation settings (PoseConfig fields)")
+    p.set_defaults(func=cmd_register)
+
+    p = sub.add_parser(
+        "demo",
+        help="train a small model on generated shapes, then register a new pair",
+        description="The registration demo on the embedded generated shapes (no download). "
+        "Trailing key=value words override the demo config, e.g. steps=200 model.dim=32.",
+    )
+    p.add_argument(
+        "--config", default=None, help="demo YAML (default: pipelines/configs/demo.yaml)"
+    )
+    p.add_argument("--workdir", default="runs/demo", help="where the checkpoint is written")
+    p.set_defaults(func=lambda a: __import__("pipelines.demo").demo.main(a))
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    # Trailing key=value words override config fields (e.g. `icp=true model.dim=64`).
+    args.override = [x for x in extra if "=" in x and not x.startswith("-")]
+    unknown = [x for x in extra if x not in args.override]
+    if unknown:
+        parser.error(f"unrecognized arguments: {' '.join(unknown)}")
+    try:
+        return args.func(args)
+    except ValueError as e:
+        message = " ".join(str(e).splitlines())
+        print(f"rocnet {args.command}: error: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,181 @@
+"""Configuration: frozen dataclasses with the paper's defaults, and one small YAML loader.
+
+The loader rejects unknown keys (a typo in a config is an error, not a silent default) and
+accepts ``key=value`` overrides from the command line, with dotted keys for nested sections.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """The RoCNet network and its matching layer (paper, section "Method")."""
+
+    dim: int = 96  # paper: d = 96, the DGCNN output and the attention width
+    heads: int = 4  # paper: four attention heads
+    layers: int = 6  # paper: L = 6 self/cross alternations
+    dgcnn_k: int = 20  # DGCNN: k = 20 neighbours in feature space
+    dgcnn_channels: tuple[int, ...] = (64, 64, 128, 256)  # DGCNN's EdgeConv widths
+    normal_radius: float = 0.3  # paper: r = 30 cm on unit-sphere objects
+    normal_max_nn: int = 128  # paper: K_nn = 128
+    # Eq. (2) feeds angle / (tau * 10000^(2i/d)). tau = 15 degrees, as GeoTransformer and the
+    # authors' LoGDesc code feed the angle in units of 15 degrees.
+    angle_tau: float = math.pi / 12
+    attention_mode: str = "binned"  # "binned" (O(N^2) memory) or "exact" ((B, N, N, d) tensors)
+    angle_bins: int = 1024  # table size over [0, pi] for the binned mode
+    sinkhorn_iters: int = 100  # SuperGlue's log-domain Sinkhorn iteration count
+    bin_score_init: float = 1.0  # SuperGlue: the learnable dustbin score starts at 1
+    gap_alpha: float = 0.5  # paper, eq. (6): alpha = 0.5
+
+    def __post_init__(self) -> None:
+        _check(self.dim > 0 and self.dim % self.heads == 0, "dim must be a multiple of heads")
+        _check(self.dim % 2 == 0, "dim must be even (sin/cos pairs of eq. 2)")
+        _check(self.layers >= 1, "layers must be >= 1")
+        _check(self.dgcnn_k >= 1 and len(self.dgcnn_channels) >= 1, "dgcnn_k, dgcnn_channels")
+        _check(self.attention_mode in ("binned", "exact"), "attention_mode: binned or exact")
+        _check(self.angle_bins >= 2, "angle_bins must be >= 2")
+        _check(self.sinkhorn_iters >= 1, "sinkhorn_iters must be >= 1")
+        _check(self.normal_radius > 0 and self.normal_max_nn >= 3, "normal_radius/normal_max_nn")
+
+
+@dataclass(frozen=True)
+class PoseConfig:
+    """Hard assignment, RANSAC and the optional ICP (paper, section "Pose Estimation")."""
+
+    top_k: int = 256  # paper: K_c = 256 best-scored mutual matches enter RANSAC
+    ransac_iters: int = 500  # paper: at most 500 iterations
+    inlier_threshold: float = 0.05  # metres on unit-sphere objects; the noise is clipped at 0.05
+    estimator: str = "ransac"  # "ransac", or "svd" on all matches (paper's Table 7 ablation)
+    icp: bool = False  # point-to-plane ICP refinement with Open3D (beyond the paper)
+    icp_threshold: float = 0.05
+    icp_iters: int = 30
+    num_points: int = 1024  # clouds larger than this are subsampled (farthest points) first
+    normalize: bool = True  # scale both clouds by one factor so src fits the unit sphere
+    seed: int = 0  # RANSAC and subsampling are deterministic for a given seed
+
+    def __post_init__(self) -> None:
+        _check(self.top_k >= 3, "top_k must be >= 3")
+        _check(self.ransac_iters >= 1, "ransac_iters must be >= 1")
+        _check(self.inlier_threshold > 0, "inlier_threshold must be > 0")
+        _check(self.estimator in ("ransac", "svd"), "estimator: ransac or svd")
+        _check(self.num_points >= 16, "num_points must be >= 16")
+
+
+def _check(ok: bool, message: str) -> None:
+    if not ok:
+        raise ValueError(f"invalid config: {message}")
+
+
+def config_to_dict(config: Any) -> dict[str, Any]:
+    """Plain dict (lists for tuples), safe for YAML, JSON and ``torch.save(weights_only)``."""
+    return json.loads(json.dumps(dataclasses.asdict(config)))
+
+
+def config_hash(config: Any) -> str:
+    """A short, stable hash of the resolved config."""
+    text = json.dumps(config_to_dict(config), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def from_dict(cls: type[T], data: dict[str, Any], where: str = "config") -> T:
+    """Build dataclass ``cls`` from ``data``, rejecting unknown keys and coercing types."""
+    if not isinstance(data, dict):
+        raise ValueError(f"{where}: expected a mapping, got {type(data).__name__}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {unknown}; known: {sorted(fields)}")
+    hints = typing.get_type_hints(cls)
+    kwargs = {k: _coerce(hints[k], v, f"{where}.{k}") for k, v in data.items()}
+    return cls(**kwargs)
+
+
+def _coerce(tp: Any, value: Any, where: str) -> Any:
+    origin = typing.get_origin(tp)
+    if dataclasses.is_dataclass(tp):
+        return from_dict(tp, value, where)
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ValueError(f"{where}: expected a list, got {value!r}")
+        (item,) = {a for a in typing.get_args(tp) if a is not Ellipsis}
+        return tuple(_coerce(item, v, where) for v in value)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        return None if value is None else _coerce(args[0], value, where)
+    if tp is float and isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    if (
+        tp in (int, str, bool)
+        and not isinstance(value, tp)
+        or tp is int
+        and isinstance(value, bool)
+    ):
+        raise ValueError(f"{where}: expected {tp.__name__}, got {value!r}")
+    return value
+
+
+def parse_overrides(overrides: list[str]) -> dict[str, Any]:
+    """``["model.dim=64", "pose.icp=true"]`` -> nested dict; values parsed as YAML scalars."""
+    out: dict[str, Any] = {}
+    for item in overrides:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"override {item!r}: expected key=value")
+        node = out
+        *parents, leaf = key.split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = yaml.safe_load(raw)
+    return out
+
+
+def merge(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
+    """Recursive dict merge: ``update`` wins."""
+    out = dict(base)
+    for k, v in update.items():
+        out[k] = merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"config file not found: {path}")
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as e:
+        raise ValueError(f"config file {path}: not valid YAML ({e})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"config file {path}: expected a mapping at the top level")
+    return data
+
+
+def load_config(
+    cls: type[T], path: str | Path | None = None, overrides: list[str] | None = None
+) -> T:
+    """Load ``cls`` from an optional YAML file, then apply ``key=value`` overrides."""
+    data = load_yaml(path) if path is not None else {}
+    data = merge(data, parse_overrides(overrides or []))
+    return from_dict(cls, data, where=str(path) if path else "config")
+
+
+@dataclass(frozen=True)
+class RegistrationConfig:
+    """What ``rocnet register`` reads from a YAML file: the network and the pose estimation."""
+
+    model: ModelConfig = field(default_factory=ModelConfig)
+    pose: PoseConfig = field(default_factory=PoseConfig)

@@ -1,0 +1,170 @@
+"""Rigid transforms as pure functions. A ``transform`` is 4x4 and maps src into tgt:
+``tgt ~ R @ src + t``. ``apply_transform`` works on numpy arrays and torch tensors alike.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+
+def make_transform(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """(3, 3), (3,) -> (4, 4)."""
+    transform = np.eye(4)
+    transform[:3, :3] = rotation
+    transform[:3, 3] = translation
+    return transform
+
+
+def apply_transform(points, transform):
+    """points: (..., N, 3), transform: (..., 4, 4) -> (..., N, 3). numpy or torch."""
+    rotation = transform[..., :3, :3]
+    translation = transform[..., None, :3, 3]
+    return points @ rotation.swapaxes(-1, -2) + translation
+
+
+def invert_transform(transform: np.ndarray) -> np.ndarray:
+    """Exact inverse of a rigid (4, 4) transform: (R^T, -R^T t)."""
+    rotation = transform[:3, :3]
+    return make_transform(rotation.T, -rotation.T @ transform[:3, 3])
+
+
+def compose(*transforms: np.ndarray) -> np.ndarray:
+    """compose(A, B) applies B first, then A (the matrix product A @ B)."""
+    out = np.eye(4)
+    for t in transforms:
+        out = out @ t
+    return out
+
+
+def similarity(scale: float, translation: np.ndarray) -> np.ndarray:
+    """(4, 4) map x -> scale * (x + translation), used to normalise clouds."""
+    out = np.eye(4) * scale
+    out[3, 3] = 1.0
+    out[:3, 3] = scale * np.asarray(translation)
+    return out
+
+
+def random_pose(
+    rng: np.random.Generator, max_angle_deg: float = 45.0, max_translation: float = 0.5
+) -> np.ndarray:
+    """The ModelNet40 protocol of DCP / PRNet: Euler angles U[0, max_angle] about each axis
+    (extrinsic zyx, R = Rx Ry Rz) and a translation U[-max_t, max_t] per axis."""
+    angles = rng.uniform(0.0, max_angle_deg, size=3)  # (z, y, x)
+    rotation = Rotation.from_euler("zyx", angles, degrees=True).as_matrix()
+    translation = rng.uniform(-max_translation, max_translation, size=3)
+    return make_transform(rotation, translation)
+
+
+def kabsch(src: np.ndarray, tgt: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+    """Weighted Procrustes: the rigid (4, 4) transform minimising sum w |R src + t - tgt|^2.
+
+    src, tgt: (K, 3) matched points, weights: (K,) non-negative. Needs K >= 3 and a
+    non-degenerate configuration; the reflection case is fixed by the determinant sign.
+    """
+    return kabsch_batch(src[None], tgt[None], None if weights is None else weights[None])[0]
+
+
+def kabsch_batch(src: np.ndarray, tgt: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+    """Batched Kabsch. src, tgt: (B, K, 3), weights: (B, K) -> (B, 4, 4)."""
+    if weights is None:
+        weights = np.ones(src.shape[:2])
+    w = weights / np.maximum(weights.sum(-1, keepdims=True), 1e-12)  # (B, K)
+    src_c = np.einsum("bk,bkd->bd", w, src)
+    tgt_c = np.einsum("bk,bkd->bd", w, tgt)
+    cov = np.einsum("bk,bki,bkj->bij", w, src - src_c[:, None], tgt - tgt_c[:, None])  # (B,3,3)
+    u, _, vt = np.linalg.svd(cov)
+    d = np.sign(np.linalg.det(vt.swapaxes(-1, -2) @ u.swapaxes(-1, -2)))
+    d[d == 0] = 1.0
+    fix = np.ones((len(src), 3))
+    fix[:, 2] = d
+    rotation = vt.swapaxes(-1, -2) @ (fix[:, :, None] * u.swapaxes(-1, -2))
+    out = np.tile(np.eye(4), (len(src), 1, 1))
+    out[:, :3, :3] = rotation
+    out[:, :3, 3] = tgt_c - np.einsum("bij,bj->bi", rotation, src_c)
+    return out
+
+
+def kabsch_triplets(src: np.ndarray, tgt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closed-form Kabsch for point triplets, the minimal sample of RANSAC.
+
+    src, tgt: (B, 3, 3) -> transforms (B, 4, 4) and a validity mask (B,) that is False for
+    near-collinear triplets. Three centred points span a plane, so the optimal rotation maps the
+    src triangle's normal onto the tgt's and, inside the plane, is the 2D Procrustes angle
+    atan2(sum a x b, sum a . b). That equals ``kabsch_batch`` (for triangles of the same
+    orientation, which the true matches are) without a batched SVD.
+    """
+    cs, ct = src.mean(1), tgt.mean(1)  # (B, 3)
+    ps, pt = src - cs[:, None], tgt - ct[:, None]  # (B, 3, 3)
+
+    def frame(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+        normal = np.stack(
+            [
+                e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1],
+                e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2],
+                e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0],
+            ],
+            axis=1,
+        )
+        area = np.sqrt((normal * normal).sum(-1))
+        n = normal / np.maximum(area, 1e-12)[:, None]
+        u = p[:, 0] / np.maximum(np.sqrt((p[:, 0] * p[:, 0]).sum(-1)), 1e-12)[:, None]
+        v = np.stack(
+            [
+                n[:, 1] * u[:, 2] - n[:, 2] * u[:, 1],
+                n[:, 2] * u[:, 0] - n[:, 0] * u[:, 2],
+                n[:, 0] * u[:, 1] - n[:, 1] * u[:, 0],
+            ],
+            axis=1,
+        )
+        return np.stack([u, v, n], axis=-1), area  # columns u, v, n: (B, 3, 3)
+
+    frames, areas = frame(np.concatenate([ps, pt]))  # both clouds in one pass
+    fs, ft = frames[: len(src)], frames[len(src) :]
+    area_s, area_t = areas[: len(src)], areas[len(src) :]
+    a = ps @ fs[:, :, :2]  # (B, 3, 2) in-plane coordinates
+    b = pt @ ft[:, :, :2]
+    sin = (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]).sum(-1)
+    cos = (a * b).sum((-1, -2))
+    norm = np.maximum(np.hypot(sin, cos), 1e-12)
+    c, s = cos / norm, sin / norm
+    # R = Ft Rz(theta) Fs^T, with Ft Rz = [c u_t + s v_t, -s u_t + c v_t, n_t].
+    ut, vt, nt = ft[:, :, 0], ft[:, :, 1], ft[:, :, 2]
+    rotated = np.stack(
+        [c[:, None] * ut + s[:, None] * vt, c[:, None] * vt - s[:, None] * ut, nt], axis=-1
+    )
+    rotation = rotated @ fs.swapaxes(-1, -2)
+    out = np.zeros((len(src), 4, 4))
+    out[:, :3, :3] = rotation
+    out[:, :3, 3] = ct - (rotation @ cs[:, :, None])[..., 0]
+    out[:, 3, 3] = 1.0
+    scale = np.maximum(np.abs(ps).max((1, 2)), np.abs(pt).max((1, 2)))
+    valid = (area_s > 1e-6 * scale**2) & (area_t > 1e-6 * scale**2)
+    return out, valid
+
+
+def rotation_angle_deg(rotation: np.ndarray) -> np.ndarray:
+    """Angle of (..., 3, 3) rotations, in degrees."""
+    cos = (np.trace(rotation, axis1=-2, axis2=-1) - 1.0) / 2.0
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def sample_surface(
+    vertices: np.ndarray, triangles: np.ndarray, n: int, rng: np.random.Generator
+) -> np.ndarray:
+    """n points uniformly on a triangle mesh's surface (triangles chosen by area).
+
+    vertices: (V, 3), triangles: (F, 3) int -> (n, 3). Deterministic for a given ``rng``.
+    """
+    tri = vertices[triangles]  # (F, 3, 3)
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    total = area.sum()
+    if not np.isfinite(total) or total <= 0:
+        raise ValueError("mesh has no surface area to sample")
+    face = rng.choice(len(tri), size=n, p=area / total)
+    u, v = rng.random((2, n))
+    flip = u + v > 1
+    u, v = np.where(flip, 1 - u, u), np.where(flip, 1 - v, v)
+    t = tri[face]
+    return t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])

@@ -1,0 +1,206 @@
+"""Reading point clouds from files, and validating clouds at the API boundary.
+
+Every problem becomes a ``ValueError`` that names the file or argument, raised before any tensor
+or Open3D work, so a bad input never crashes deep inside a library.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+POINT_FORMATS = (".ply", ".pcd", ".xyz")  # read by Open3D
+ARRAY_FORMATS = (".npy", ".txt")
+MESH_FORMATS = (".off",)
+SUPPORTED = POINT_FORMATS + ARRAY_FORMATS + MESH_FORMATS
+MESH_SAMPLES = 10_000  # points sampled on a mesh's surface
+
+
+def validate_cloud(points, name: str = "points", min_points: int = 3) -> np.ndarray:
+    """Check an (N, 3) cloud and return it as float64. ``name`` appears in every error."""
+    try:
+        arr = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name}: not a numeric array ({e})") from None
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"{name}: expected shape (N, 3), got {arr.shape}")
+    if len(arr) < min_points:
+        raise ValueError(f"{name}: {len(arr)} points, at least {min_points} are needed")
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        raise ValueError(f"{name}: {int(bad.sum())} point(s) with NaN or inf coordinates")
+    if np.ptp(arr, axis=0).max() <= 1e-12 * max(1.0, np.abs(arr).max()):
+        raise ValueError(f"{name}: all {len(arr)} points are identical")
+    return arr
+
+
+def read_points(path: str | Path, rng: np.random.Generator | None = None) -> np.ndarray:
+    """Read a cloud from .ply, .pcd, .xyz, .npy, .txt or .off (a mesh is sampled on its
+    surface) -> (N, 3) float64. Raises ValueError naming the file on any problem."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in SUPPORTED:
+        raise ValueError(f"{path}: unknown file type {suffix!r}; supported: {', '.join(SUPPORTED)}")
+    if not path.is_file():
+        raise ValueError(f"{path}: file not found")
+    if path.stat().st_size == 0:
+        raise ValueError(f"{path}: file is empty")
+    if suffix in POINT_FORMATS:
+        points = _read_open3d(path)
+    elif suffix == ".npy":
+        points = _read_npy(path)
+    elif suffix == ".txt":
+        points = _read_txt(path)
+    else:
+        points = _read_off(path, rng or np.random.default_rng(0))
+    return validate_cloud(points, name=str(path))
+
+
+def _read_open3d(path: Path) -> np.ndarray:
+    import open3d as o3d
+
+    _check_header(path)
+    with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
+        cloud = o3d.io.read_point_cloud(str(path), format="auto")
+    points = np.asarray(cloud.points)
+    if len(points) == 0:
+        raise ValueError(f"{path}: no points could be read (corrupt or truncated file?)")
+    return points
+
+
+def _check_header(path: Path) -> None:
+    """Catch files that Open3D would half-read: a truncated PLY, or a header-less binary."""
+    head = path.read_bytes()[:4096]
+    suffix = path.suffix.lower()
+    if suffix == ".ply":
+        if not head.startswith(b"ply"):
+            raise ValueError(f"{path}: not a PLY file (no 'ply' magic)")
+        if b"end_header" not in head:
+            raise ValueError(f"{path}: PLY header is incomplete (no end_header)")
+        header = head[: head.index(b"end_header")].decode("ascii", "replace")
+        _check_ply_body(path, header)
+    elif suffix == ".pcd" and b"DATA" not in head:
+        raise ValueError(f"{path}: PCD header is incomplete (no DATA line)")
+    elif suffix == ".xyz" and b"\x00" in head:
+        raise ValueError(f"{path}: .xyz must be text, found binary bytes")
+
+
+_PLY_SIZES = {
+    "char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2,
+    "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
+    "double": 8, "float64": 8,
+}  # fmt: skip
+
+
+def _check_ply_body(path: Path, header: str) -> None:
+    """For a binary PLY whose vertex element comes first, the file must hold every vertex."""
+    lines = [ln.split() for ln in header.splitlines()]
+    fmt = next((ln[1] for ln in lines if ln[:1] == ["format"]), None)
+    if fmt is None:
+        raise ValueError(f"{path}: PLY header has no format line")
+    elements = [ln for ln in lines if ln[:1] == ["element"]]
+    if not elements or elements[0][1] != "vertex":
+        return
+    count = int(elements[0][2]) if elements[0][2].isdigit() else -1
+    if count <= 0:
+        raise ValueError(f"{path}: PLY declares no vertices")
+    raw = path.read_bytes()
+    body = raw[raw.index(b"end_header") + len(b"end_header") :]
+    if fmt == "ascii":
+        rows = sum(1 for line in body.splitlines() if line.strip())
+        if rows < count:
+            raise ValueError(f"{path}: truncated PLY ({count} vertices declared, {rows} rows)")
+        return
+    props, in_vertex = [], False
+    for ln in lines:
+        if ln[:1] == ["element"]:
+            in_vertex = ln[1] == "vertex"
+        elif in_vertex and ln[:1] == ["property"]:
+            if ln[1] == "list":
+                return  # variable-size vertices: leave it to the reader
+            props.append(_PLY_SIZES.get(ln[1], 0))
+    if len(body) - 1 < count * sum(props):  # the body starts after "end_header\n"
+        raise ValueError(
+            f"{path}: truncated PLY ({count} vertices declared, {len(body) - 1} bytes of data)"
+        )
+
+
+def _read_npy(path: Path) -> np.ndarray:
+    try:
+        arr = np.load(path, allow_pickle=False)
+    except ValueError as e:
+        raise ValueError(f"{path}: not a plain .npy array ({e})") from None
+    except (OSError, EOFError) as e:
+        raise ValueError(f"{path}: unreadable .npy file ({e})") from None
+    if arr.ndim != 2 or arr.shape[1] < 3:
+        raise ValueError(f"{path}: expected an (N, 3+) array, got shape {arr.shape}")
+    return arr[:, :3]
+
+
+def _read_txt(path: Path) -> np.ndarray:
+    """Rows of 3 or more numbers separated by commas or whitespace (x, y, z first)."""
+    try:
+        text = path.read_text().replace(",", " ")
+        arr = np.loadtxt(text.splitlines(), ndmin=2)
+    except (UnicodeDecodeError, ValueError) as e:
+        raise ValueError(f"{path}: not a text table of numbers ({e})") from None
+    if arr.shape[1] < 3:
+        raise ValueError(f"{path}: expected at least 3 columns, got {arr.shape[1]}")
+    return arr[:, :3]
+
+
+def _read_off(path: Path, rng: np.random.Generator, samples: int = MESH_SAMPLES) -> np.ndarray:
+    """OFF mesh, also the ModelNet variant whose first line is 'OFF<V> <F> <E>'."""
+    from rocnet.geometry import sample_surface
+
+    try:
+        tokens = path.read_text().split()
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: OFF files must be text") from None
+    if not tokens or not tokens[0].startswith("OFF"):
+        raise ValueError(f"{path}: not an OFF file (no 'OFF' header)")
+    if tokens[0] != "OFF":  # 'OFF490' glued to the vertex count
+        tokens = ["OFF", tokens[0][3:], *tokens[1:]]
+    try:
+        nv, nf = int(tokens[1]), int(tokens[2])
+        vals = tokens[4:]
+        vertices = np.array(vals[: 3 * nv], dtype=np.float64).reshape(nv, 3)
+        faces, pos = [], 3 * nv
+        for _ in range(nf):
+            k = int(vals[pos])
+            idx = [int(v) for v in vals[pos + 1 : pos + 1 + k]]
+            faces.extend([idx[0], idx[i], idx[i + 1]] for i in range(1, k - 1))
+            pos += 1 + k
+    except (IndexError, ValueError):
+        raise ValueError(f"{path}: truncated or malformed OFF file") from None
+    if nf == 0:
+        return vertices
+    triangles = np.asarray(faces, dtype=np.int64)
+    if triangles.min() < 0 or triangles.max() >= nv:
+        raise ValueError(f"{path}: OFF face refers to a vertex that does not exist")
+    try:
+        return sample_surface(vertices, triangles, samples, rng)
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None
+
+
+def write_points(path: str | Path, points: np.ndarray) -> None:
+    """Write a cloud to .ply / .pcd / .xyz (Open3D) or .npy, atomically."""
+    import os
+
+    import open3d as o3d
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    tmp = path.with_name(f".{path.stem}.tmp{suffix}")
+    if suffix == ".npy":
+        with open(tmp, "wb") as f:
+            np.save(f, np.asarray(points, dtype=np.float64))
+    elif suffix in POINT_FORMATS:
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
+        if not o3d.io.write_point_cloud(str(tmp), cloud):
+            raise ValueError(f"{path}: could not be written")
+    else:
+        raise ValueError(f"{path}: cannot write {suffix!r}; use .ply, .pcd, .xyz or .npy")
+    os.replace(tmp, path)

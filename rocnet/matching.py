@@ -1,0 +1,84 @@
+"""Point matching (paper, section "Point Matching"): dustbin, log-domain Sinkhorn, the gap loss
+(equation 6), and the mutual-max hard assignment of section "Pose Estimation".
+
+A log-assignment is (B, N+1, M+1): row N and column M are the dustbins of the unmatched points.
+"""
+
+from __future__ import annotations
+
+import torch
+
+
+def log_sinkhorn(scores: torch.Tensor, bin_score: torch.Tensor, iters: int) -> torch.Tensor:
+    """SuperGlue's log-domain optimal transport with a dustbin.
+
+    scores: (B, N, M), bin_score: () learnable -> log-assignment (B, N+1, M+1). The marginals
+    are 1 for every real point and M (resp. N) for the dustbin row (resp. column), normalised by
+    N + M, so the transport plan times (N + M) has rows and columns summing to those marginals.
+    """
+    b, n, m = scores.shape
+    one = scores.new_tensor(1.0)
+    bins_col = bin_score.expand(b, n, 1)
+    bins_row = bin_score.expand(b, 1, m)
+    corner = bin_score.expand(b, 1, 1)
+    couplings = torch.cat(
+        [torch.cat([scores, bins_col], -1), torch.cat([bins_row, corner], -1)], 1
+    )  # (B, N+1, M+1)
+    norm = -(one * (n + m)).log()
+    log_mu = torch.cat([norm.expand(n), (one * m).log()[None] + norm]).expand(b, -1)
+    log_nu = torch.cat([norm.expand(m), (one * n).log()[None] + norm]).expand(b, -1)
+    u, v = torch.zeros_like(log_mu), torch.zeros_like(log_nu)
+    for _ in range(iters):
+        u = log_mu - torch.logsumexp(couplings + v[:, None, :], dim=2)
+        v = log_nu - torch.logsumexp(couplings + u[:, :, None], dim=1)
+    return couplings + u[:, :, None] + v[:, None, :] - norm
+
+
+def gap_loss(log_assignment: torch.Tensor, gt: torch.Tensor, alpha: float = 0.5) -> torch.Tensor:
+    """Gap loss of eq. (6), computed on the log-assignment itself (never log(exp(.))).
+
+    log_assignment: (B, N+1, M+1); gt: (B, N+1, M+1) binary, one 1 in every real row and column
+    (the dustbin for unmatched points). For each real row i with true column c(i):
+        log(1 + sum_{n != c(i)} max(log C[i, n] - log C[i, c(i)] + alpha, 0)),
+    and the same over the real columns. The sum of eq. (6) also runs over n = c(i), where the
+    term is the constant alpha; it is left out so that a perfect assignment costs exactly zero.
+    Returns the mean over rows and columns, averaged over the batch.
+    """
+    gt = gt.to(log_assignment.dtype)
+    rows, cols = log_assignment[:, :-1, :], log_assignment[:, :, :-1]
+    rows_gt, cols_gt = gt[:, :-1, :], gt[:, :, :-1]
+    pos_rows = (rows * rows_gt).sum(-1, keepdim=True)  # (B, N, 1)
+    pos_cols = (cols * cols_gt).sum(-2, keepdim=True)  # (B, 1, M)
+    gap_rows = ((rows - pos_rows + alpha).clamp_min(0) * (1 - rows_gt)).sum(-1)  # (B, N)
+    gap_cols = ((cols - pos_cols + alpha).clamp_min(0) * (1 - cols_gt)).sum(-2)  # (B, M)
+    total = torch.log1p(gap_rows).sum(-1) + torch.log1p(gap_cols).sum(-1)
+    return (total / (gap_rows.shape[-1] + gap_cols.shape[-1])).mean()
+
+
+def mutual_max(log_assignment: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """A = A1 * A2: i and j are matched when each is the other's best, dustbins included.
+
+    log_assignment: (B, N+1, M+1) -> match (B, N) index into tgt or -1, and its probability
+    (B, N), zero where unmatched.
+    """
+    real = log_assignment[:, :-1, :-1]
+    best_col = log_assignment[:, :-1, :].argmax(-1)  # (B, N) over M+1 columns
+    best_row = log_assignment[:, :, :-1].argmax(-2)  # (B, M) over N+1 rows
+    n, m = real.shape[1:]
+    src = torch.arange(n, device=real.device)[None].expand_as(best_col)
+    is_real = best_col < m
+    back = best_row.gather(1, best_col.clamp(max=m - 1))
+    mutual = is_real & (back == src)
+    match = torch.where(mutual, best_col, torch.full_like(best_col, -1))
+    score = real.gather(2, best_col.clamp(max=m - 1)[..., None])[..., 0].exp()
+    return match, torch.where(mutual, score, torch.zeros_like(score))
+
+
+def dense_assignment(pairs: torch.Tensor, n: int, m: int) -> torch.Tensor:
+    """Ground-truth index pairs (K, 2) -> dense (N+1, M+1) binary matrix, unmatched to the bins."""
+    gt = torch.zeros(n + 1, m + 1)
+    pairs = pairs.long()
+    gt[pairs[:, 0], pairs[:, 1]] = 1.0
+    gt[torch.arange(n), m] = (gt[:n, :m].sum(1) == 0).float()
+    gt[n, torch.arange(m)] = (gt[:n, :m].sum(0) == 0).float()
+    return gt

@@ -1,0 +1,72 @@
+"""Metrics (paper, section "Metrics" and Table 5).
+
+Rotation errors follow DCP / PRNet: both rotations are turned into Euler angles
+(``as_euler('zyx', degrees=True)``) and RMSE / MAE are taken over all N x 3 entries; the same for
+translations in metres. Added for users: the isotropic rotation error (the angle of
+R_gt^T R_pred), the translation error norm, and registration recall at thresholds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from rocnet.geometry import rotation_angle_deg
+
+RECALL_THRESHOLDS = ((1.0, 0.01), (5.0, 0.05))  # (degrees, metres)
+
+
+def euler_zyx_deg(rotation: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) -> (..., 3) Euler angles of the DCP convention, degrees."""
+    flat = rotation.reshape(-1, 3, 3)
+    return Rotation.from_matrix(flat).as_euler("zyx", degrees=True).reshape(*rotation.shape[:-2], 3)
+
+
+def registration_metrics(
+    pred: np.ndarray, gt: np.ndarray, thresholds=RECALL_THRESHOLDS
+) -> dict[str, float]:
+    """Aggregate over pairs. pred, gt: (P, 4, 4) -> the paper's RMSE / MAE of R (degrees, Euler)
+    and t, the mean and median isotropic errors, and recall at each (degrees, metres) pair."""
+    pred, gt = np.asarray(pred, dtype=np.float64), np.asarray(gt, dtype=np.float64)
+    if pred.ndim != 3 or pred.shape != gt.shape or pred.shape[1:] != (4, 4) or len(pred) == 0:
+        raise ValueError(f"expected two (P, 4, 4) arrays with P >= 1, got {pred.shape}, {gt.shape}")
+    d_euler = euler_zyx_deg(pred[:, :3, :3]) - euler_zyx_deg(gt[:, :3, :3])  # (P, 3)
+    d_t = pred[:, :3, 3] - gt[:, :3, 3]  # (P, 3)
+    rot = rotation_angle_deg(np.swapaxes(gt[:, :3, :3], 1, 2) @ pred[:, :3, :3])  # (P,)
+    trans = np.linalg.norm(d_t, axis=1)
+    out = {
+        "rmse_r": float(np.sqrt(np.mean(d_euler**2))),
+        "mae_r": float(np.mean(np.abs(d_euler))),
+        "rmse_t": float(np.sqrt(np.mean(d_t**2))),
+        "mae_t": float(np.mean(np.abs(d_t))),
+        "rot_err_mean": float(rot.mean()),
+        "rot_err_median": float(np.median(rot)),
+        "trans_err_mean": float(trans.mean()),
+        "trans_err_median": float(np.median(trans)),
+    }
+    for deg, dist in thresholds:
+        out[f"recall_{deg:g}deg_{dist:g}"] = float(np.mean((rot < deg) & (trans < dist)))
+    return out
+
+
+def matching_metrics(pred_match: np.ndarray, gt_match: np.ndarray) -> dict[str, float]:
+    """Table 5's precision, accuracy, recall and F1 for one or many pairs.
+
+    pred_match, gt_match: (..., N) the tgt index matched to each src point, or -1 (dustbin).
+    Precision: correct predicted matches / predicted matches. Recall: correct predicted matches /
+    true matches. Accuracy: src points whose prediction (a tgt index or "unmatched") is right.
+    """
+    pred, gt = np.asarray(pred_match).ravel(), np.asarray(gt_match).ravel()
+    if pred.shape != gt.shape:
+        raise ValueError(f"pred and gt matches differ in shape: {pred.shape} vs {gt.shape}")
+    correct = (pred == gt) & (pred >= 0)
+    n_pred, n_gt = int((pred >= 0).sum()), int((gt >= 0).sum())
+    precision = correct.sum() / n_pred if n_pred else 0.0
+    recall = correct.sum() / n_gt if n_gt else 0.0
+    f1 = 2 * precision * recall / (precision + recall) if precision + recall > 0 else 0.0
+    return {
+        "precision": float(precision),
+        "accuracy": float(np.mean(pred == gt)) if len(pred) else 0.0,
+        "recall": float(recall),
+        "f1": float(f1),
+    }

@@ -1,0 +1,137 @@
+"""The RoCNet network (paper, section "Method" and Fig. 1)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from rocnet.attention import AngleBins, CrossAttention, GeometricSelfAttention, Propagation
+from rocnet.config import ModelConfig, config_to_dict, from_dict
+from rocnet.descriptor import DGCNN
+from rocnet.embedding import NormalAngleEmbedding, normal_angles
+from rocnet.matching import log_sinkhorn
+
+
+class AttentionLayer(nn.Module):
+    """One of the L alternations: geometric self-attention in each cloud, then cross-attention."""
+
+    def __init__(self, dim: int, heads: int):
+        super().__init__()
+        self.self_attn = GeometricSelfAttention(dim, heads)
+        self.cross_attn = CrossAttention(dim, heads)
+        self.self_update = Propagation(dim)
+        self.cross_update = Propagation(dim)
+
+    def forward(self, x: torch.Tensor, y: torch.Tensor, geo_x: dict, geo_y: dict):
+        """x: (B, N, D), y: (B, M, D); geo_*: the keyword arguments of the self-attention."""
+        x = self.self_update(x, self.self_attn(x, **geo_x))
+        y = self.self_update(y, self.self_attn(y, **geo_y))
+        mx, my = self.cross_attn(x, y), self.cross_attn(y, x)
+        return self.cross_update(x, mx), self.cross_update(y, my)
+
+
+class RoCNet(nn.Module):
+    """RoCNet: matches two point clouds and returns a log-assignment with dustbins.
+
+    1. DGCNN descriptors f^X, f^Y of both clouds (shared weights).
+    2. Angles between the sign-fixed PCA normals of every pair of points in each cloud, and
+       their sinusoidal embedding e_ij = g(theta_ij) W_E (eq. 2).
+    3. L times: geometric self-attention inside each cloud (eqs. 3-4), then cross-attention
+       between the clouds (eq. 5), each with a residual MLP update.
+    4. A final projection, and the score matrix C = h^X . h^Y / sqrt(d) (eq. 7).
+    5. A dustbin row and column with one learnable score, and log-domain Sinkhorn.
+    """
+
+    def __init__(self, config: ModelConfig | None = None):
+        super().__init__()
+        self.config = config = config or ModelConfig()
+        self.descriptor = DGCNN(config.dim, tuple(config.dgcnn_channels), config.dgcnn_k)
+        self.embedding = NormalAngleEmbedding(config.dim, config.angle_tau)
+        self.layers = nn.ModuleList(
+            AttentionLayer(config.dim, config.heads) for _ in range(config.layers)
+        )
+        self.final_proj = nn.Linear(config.dim, config.dim)
+        self.bin_score = nn.Parameter(torch.tensor(float(config.bin_score_init)))
+
+    def _geometry(self, normals: torch.Tensor, mode: str) -> dict:
+        angles = normal_angles(normals)  # (B, N, N)
+        if mode == "exact":
+            return {"embedding": self.embedding(angles)}  # (B, N, N, D)
+        bins = self.config.angle_bins
+        table = self.embedding.table(bins, normals.device, normals.dtype)  # (K, D)
+        return {"table": table, "bins": AngleBins.from_angles(angles, bins)}
+
+    def forward(
+        self,
+        src: torch.Tensor,
+        tgt: torch.Tensor,
+        src_normals: torch.Tensor,
+        tgt_normals: torch.Tensor,
+        mode: str | None = None,
+    ) -> dict[str, torch.Tensor]:
+        """src: (B, N, 3), tgt: (B, M, 3), *_normals: unit normals of the same shapes.
+
+        Returns ``log_assignment`` (B, N+1, M+1) and the raw ``scores`` (B, N, M).
+        ``mode`` overrides ``config.attention_mode`` ("binned" or "exact").
+        """
+        mode = mode or self.config.attention_mode
+        x, y = self.descriptor(src), self.descriptor(tgt)  # (B, N, D), (B, M, D)
+        geo_x, geo_y = self._geometry(src_normals, mode), self._geometry(tgt_normals, mode)
+        for layer in self.layers:
+            x, y = layer(x, y, geo_x, geo_y)
+        hx, hy = self.final_proj(x), self.final_proj(y)
+        scores = torch.einsum("bnd,bmd->bnm", hx, hy) / math.sqrt(self.config.dim)
+        log_assignment = log_sinkhorn(scores, self.bin_score, self.config.sinkhorn_iters)
+        return {"log_assignment": log_assignment, "scores": scores}
+
+    # -- checkpoints ---------------------------------------------------------------------------
+
+    @classmethod
+    def from_checkpoint(cls, path: str | Path, map_location: str | torch.device = "cpu") -> RoCNet:
+        """Load a checkpoint written by ``save_checkpoint`` (``weights_only=True``)."""
+        payload = load_checkpoint(path, map_location)
+        model = cls(from_dict(ModelConfig, payload["model_config"], where=f"{path}:model_config"))
+        try:
+            model.load_state_dict(payload["model"])
+        except RuntimeError as e:
+            raise ValueError(f"checkpoint {path}: weights do not fit its config ({e})") from None
+        return model.eval()
+
+
+def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") -> dict:
+    """Read a checkpoint safely: tensors and plain containers only, never arbitrary pickles."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"checkpoint not found: {path}")
+    try:
+        payload = torch.load(path, map_location=map_location, weights_only=True)
+    except Exception as e:  # noqa: BLE001 - any unpickling failure is a bad file for the user
+        raise ValueError(
+            f"checkpoint {path}: cannot be loaded safely ({type(e).__name__})"
+        ) from None
+    if not isinstance(payload, dict) or "model" not in payload or "model_config" not in payload:
+        raise ValueError(f"checkpoint {path}: not a rocnet checkpoint (no model/model_config)")
+    return payload
+
+
+def save_checkpoint(path: str | Path, model: RoCNet, **extra) -> None:
+    """Write {model, model_config, **extra} atomically (temporary file, then os.replace)."""
+    import os
+    import tempfile
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = {"model": model.state_dict(), "model_config": config_to_dict(model.config), **extra}
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            torch.save(payload, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

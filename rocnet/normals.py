@@ -1,0 +1,44 @@
+"""PCA normals with the sign rule of the paper's equation (1) (section "Normal based descriptor").
+
+For each point x_i, the neighbourhood S_i holds the points within ``radius`` (at most ``max_nn``
+of them, nearest first). The normal n_i is the eigenvector of the smallest eigenvalue of
+Cov(S_i), and it is kept if ``sum_j n_i . (x_i - x_j) >= 0`` over S_i, else flipped.
+The search is Open3D's KD-tree (hybrid radius / k search); the rest is vectorised numpy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import open3d as o3d
+
+
+def neighbourhoods(points: np.ndarray, radius: float, max_nn: int) -> tuple[np.ndarray, np.ndarray]:
+    """Hybrid radius search. points: (N, 3) -> indices (N, K) padded with -1, counts (N,)."""
+    tensor = o3d.core.Tensor(np.ascontiguousarray(points, dtype=np.float64))
+    nns = o3d.core.nns.NearestNeighborSearch(tensor)
+    nns.hybrid_index(radius)
+    indices, _, counts = nns.hybrid_search(tensor, radius, max_nn)
+    return indices.numpy().astype(np.int64), counts.numpy().astype(np.int64)
+
+
+def estimate_normals(points: np.ndarray, radius: float = 0.3, max_nn: int = 128) -> np.ndarray:
+    """points: (N, 3) -> sign-fixed unit normals (N, 3), float32.
+
+    A point with fewer than 3 neighbours (itself included) has no defined plane; it gets the
+    normal of its PCA over whatever it has, which is arbitrary but finite.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    idx, counts = neighbourhoods(points, radius, max_nn)
+    valid = idx >= 0  # (N, K)
+    nbrs = points[np.where(valid, idx, 0)]  # (N, K, 3)
+    w = valid.astype(np.float64)[..., None]  # (N, K, 1)
+    n = np.maximum(counts, 1)[:, None].astype(np.float64)  # (N, 1)
+    mean = (nbrs * w).sum(1) / n  # (N, 3)
+    centred = (nbrs - mean[:, None]) * w
+    cov = np.einsum("nki,nkj->nij", centred, centred) / n[..., None]  # (N, 3, 3)
+    _, vecs = np.linalg.eigh(cov)  # ascending eigenvalues
+    normals = vecs[:, :, 0]  # (N, 3)
+    # Eq. (1): sum_j n_i.(x_i - x_j) = n_i.(|S_i| x_i - sum_j x_j) = |S_i| n_i.(x_i - mean_i).
+    side = np.einsum("ni,ni->n", normals, points - mean)
+    normals = np.where((side >= 0)[:, None], normals, -normals)
+    return normals.astype(np.float32)

@@ -1,0 +1,90 @@
+"""Pose estimation from matches (paper, section "Pose Estimation"): RANSAC on the K_c best
+matches with vectorised 3-point Kabsch hypotheses and a refit on the inliers, and the plain SVD
+on all matches that the paper's Table 7 compares against.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rocnet.geometry import apply_transform, kabsch, kabsch_triplets
+
+
+@dataclass
+class PoseEstimate:
+    transform: np.ndarray  # (4, 4), src -> tgt
+    inliers: np.ndarray  # (K,) bool
+    success: bool
+    reason: str = ""
+
+    @property
+    def inlier_count(self) -> int:
+        return int(self.inliers.sum())
+
+
+def _failed(k: int, reason: str) -> PoseEstimate:
+    return PoseEstimate(np.eye(4), np.zeros(k, dtype=bool), success=False, reason=reason)
+
+
+def _non_degenerate(src: np.ndarray, tgt: np.ndarray, eps: float = 1e-6) -> bool:
+    """At least three matched points that span a plane in both clouds."""
+    return all(np.linalg.matrix_rank(p - p.mean(0), tol=eps) >= 2 for p in (src, tgt))
+
+
+def svd_pose(src: np.ndarray, tgt: np.ndarray, weights: np.ndarray | None = None) -> PoseEstimate:
+    """Weighted Kabsch on every match. src, tgt: (K, 3) matched points."""
+    k = len(src)
+    if k < 3 or not _non_degenerate(src, tgt):
+        return _failed(k, f"too few non-degenerate matches for a pose ({k})")
+    return PoseEstimate(kabsch(src, tgt, weights), np.ones(k, dtype=bool), success=True)
+
+
+def ransac_pose(
+    src: np.ndarray,
+    tgt: np.ndarray,
+    iters: int = 500,
+    threshold: float = 0.05,
+    seed: int = 0,
+) -> PoseEstimate:
+    """RANSAC over 3-point Kabsch hypotheses, all drawn and scored at once, then a refit.
+
+    src, tgt: (K, 3) matched points. Deterministic for a given seed. The best hypothesis has the
+    most inliers (residual below ``threshold``), ties broken by the lower truncated residual sum;
+    the result is Kabsch refit on its inliers, repeated while the inlier set grows (at most 3x).
+    """
+    k = len(src)
+    if k < 3 or not _non_degenerate(src, tgt):
+        return _failed(k, f"too few non-degenerate matches for a pose ({k})")
+    rng = np.random.default_rng(seed)
+    # Three distinct indices per hypothesis: i, i + a, i + a + b (mod K), a, b >= 1, a + b < K.
+    first = rng.integers(0, k, size=iters)
+    a = rng.integers(1, k - 1, size=iters) if k > 3 else np.ones(iters, dtype=np.int64)
+    b = 1 + (rng.integers(0, k - 1 - a) if k > 3 else np.zeros(iters, dtype=np.int64))
+    idx = np.stack([first, first + a, first + a + b], axis=1) % k  # (I, 3)
+    hypotheses, valid = kabsch_triplets(src[idx], tgt[idx])  # (I, 4, 4), (I,)
+    # Scoring is the hot loop: float32, squared distances.
+    h32 = hypotheses[:, :3].astype(np.float32)  # (I, 3, 4)
+    src_h = np.vstack([src.T, np.ones((1, k))]).astype(np.float32)  # (4, K) homogeneous
+    moved = (h32.reshape(-1, 4) @ src_h).reshape(iters, 3, k)
+    moved -= tgt.T.astype(np.float32)[None]  # residual vectors (I, 3, K)
+    sq = np.einsum("ijk,ijk->ik", moved, moved)  # (I, K)
+    inlier = sq < threshold**2
+    count = np.where(valid, inlier.sum(1), -1)
+    cost = np.minimum(sq, threshold**2).sum(1)  # MSAC-style tie break
+    best = np.lexsort((cost, -count))[0]
+    mask = inlier[best]
+    if mask.sum() < 3:
+        return _failed(k, f"no hypothesis has 3 inliers under {threshold}")
+    transform = hypotheses[best]
+    for _ in range(3):
+        refit = kabsch(src[mask], tgt[mask])
+        new_mask = np.linalg.norm(apply_transform(src, refit) - tgt, axis=-1) < threshold
+        if new_mask.sum() < mask.sum():
+            break
+        transform, grown = refit, new_mask.sum() > mask.sum()
+        mask = new_mask
+        if not grown:
+            break
+    return PoseEstimate(transform, mask, success=True)

@@ -1,0 +1,209 @@
+"""``register``: two point clouds in, a rigid transform out, with everything in between.
+
+subsample -> normalise -> PCA normals -> RoCNet -> mutual max -> top K_c -> RANSAC (or SVD)
+-> optional ICP -> back to the input frames.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from rocnet.config import ModelConfig, PoseConfig
+from rocnet.geometry import apply_transform, compose, similarity
+from rocnet.io import validate_cloud
+from rocnet.matching import mutual_max
+from rocnet.model import RoCNet
+from rocnet.normals import estimate_normals
+from rocnet.ransac import ransac_pose, svd_pose
+
+
+@dataclass
+class RegistrationResult:
+    """What ``register`` returns. Indices refer to rows of the arrays passed in."""
+
+    transform: np.ndarray  # (4, 4), maps src into the tgt frame
+    success: bool
+    reason: str  # why it failed, empty on success
+    src_indices: np.ndarray  # (K,) matched src points, best score first
+    tgt_indices: np.ndarray  # (K,)
+    scores: np.ndarray  # (K,) matching probabilities
+    inliers: np.ndarray  # (K,) bool, the RANSAC inliers
+    timings: dict[str, float] = field(default_factory=dict)  # seconds per stage
+    scale: float = 1.0  # the normalisation factor that was applied to both clouds
+
+    @property
+    def num_matches(self) -> int:
+        return len(self.src_indices)
+
+    @property
+    def inlier_count(self) -> int:
+        return int(self.inliers.sum())
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary (the matches as lists)."""
+        return {
+            "transform": self.transform.tolist(),
+            "success": self.success,
+            "reason": self.reason,
+            "num_matches": self.num_matches,
+            "inlier_count": self.inlier_count,
+            "matches": np.stack([self.src_indices, self.tgt_indices], 1).tolist(),
+            "scores": self.scores.round(6).tolist(),
+            "timings": {k: round(v, 6) for k, v in self.timings.items()},
+            "scale": self.scale,
+        }
+
+
+def _subsample(n: int, size: int, rng: np.random.Generator) -> np.ndarray:
+    """Indices of a uniform random subset (sorted), the sampling the training data uses."""
+    return np.arange(n) if n <= size else np.sort(rng.choice(n, size=size, replace=False))
+
+
+def normaliser(src: np.ndarray, tgt: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Centre each cloud on its centroid and scale both by the one factor that puts src in the
+    unit sphere (the scale of ModelNet40 objects). Returns the two (4, 4) similarity maps and
+    the scale. A transform T' between the normalised clouds maps back to
+    ``inv(N_tgt) @ T' @ N_src``, which is rigid because both maps share the scale."""
+    cs, ct = src.mean(0), tgt.mean(0)
+    scale = 1.0 / max(np.linalg.norm(src - cs, axis=1).max(), 1e-12)
+    return similarity(scale, -cs), similarity(scale, -ct), scale
+
+
+@dataclass
+class Prepared:
+    """Two clouds as the network sees them: normalised, with their PCA normals."""
+
+    src: np.ndarray  # (N, 3)
+    tgt: np.ndarray  # (M, 3)
+    src_normals: np.ndarray  # (N, 3)
+    tgt_normals: np.ndarray  # (M, 3)
+    to_src: np.ndarray  # (4, 4) the normalisation applied to src
+    to_tgt: np.ndarray  # (4, 4)
+    scale: float
+
+    def tensors(self, like: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """The network's keyword inputs, batch of one, on ``like``'s device and dtype."""
+        dtype = like.dtype if like is not None else torch.float32
+        device = like.device if like is not None else "cpu"
+        names = ("src", "tgt", "src_normals", "tgt_normals")
+        return {
+            k: torch.as_tensor(getattr(self, k), dtype=dtype, device=device)[None] for k in names
+        }
+
+
+def prepare(src: np.ndarray, tgt: np.ndarray, cfg: ModelConfig, normalize: bool = True) -> Prepared:
+    """Normalise (optional) and estimate normals (eq. 1). Training and ``register`` both use
+    this, so the network sees at test time what it saw in training."""
+    to_src, to_tgt, scale = normaliser(src, tgt) if normalize else (np.eye(4), np.eye(4), 1.0)
+    xs, xt = apply_transform(src, to_src), apply_transform(tgt, to_tgt)
+    return Prepared(
+        src=xs,
+        tgt=xt,
+        src_normals=estimate_normals(xs, cfg.normal_radius, cfg.normal_max_nn),
+        tgt_normals=estimate_normals(xt, cfg.normal_radius, cfg.normal_max_nn),
+        to_src=to_src,
+        to_tgt=to_tgt,
+        scale=scale,
+    )
+
+
+def _icp(src: np.ndarray, tgt: np.ndarray, tgt_normals: np.ndarray, init: np.ndarray, pose):
+    import open3d as o3d
+
+    a = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(src))
+    b = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(tgt))
+    b.normals = o3d.utility.Vector3dVector(tgt_normals.astype(np.float64))
+    result = o3d.pipelines.registration.registration_icp(
+        a,
+        b,
+        pose.icp_threshold,
+        init,
+        o3d.pipelines.registration.TransformationEstimationPointToPlane(),
+        o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=pose.icp_iters),
+    )
+    return np.asarray(result.transformation)
+
+
+def register(
+    src,
+    tgt,
+    model: RoCNet | str | Path,
+    pose: PoseConfig | None = None,
+    names: tuple[str, str] = ("src", "tgt"),
+    **overrides,
+) -> RegistrationResult:
+    """Register ``src`` (N, 3) onto ``tgt`` (M, 3) with a RoCNet model (or a checkpoint path).
+
+    ``pose`` holds the pose-estimation settings (RANSAC, ICP, subsampling, normalisation);
+    keyword ``overrides`` replace single fields of it, e.g. ``register(a, b, m, icp=True)``.
+    Invalid input raises ValueError naming ``names[0]`` or ``names[1]``. Too few matches for a
+    pose gives a result with ``success=False``, the identity transform and the reason.
+    """
+    t0 = time.perf_counter()
+    pose = dataclasses.replace(pose or PoseConfig(), **overrides)
+    if isinstance(model, str | Path):
+        model = RoCNet.from_checkpoint(model)
+    if not isinstance(model, RoCNet):
+        raise ValueError(
+            f"model: expected a RoCNet or a checkpoint path, got {type(model).__name__}"
+        )
+    cfg = model.config
+    need = max(cfg.dgcnn_k, 3)
+    src = validate_cloud(src, names[0], min_points=need)
+    tgt = validate_cloud(tgt, names[1], min_points=need)
+    timings: dict[str, float] = {}
+
+    # 1. Subsample, normalise, PCA normals (eq. 1).
+    rng = np.random.default_rng(pose.seed)
+    idx_s = _subsample(len(src), pose.num_points, rng)
+    idx_t = _subsample(len(tgt), pose.num_points, rng)
+    prep = prepare(src[idx_s], tgt[idx_t], cfg, pose.normalize)
+    xs, xt = prep.src, prep.tgt
+    timings["prepare"] = time.perf_counter() - t0
+
+    # 2. The network, then mutual max and the K_c best matches.
+    t = time.perf_counter()
+    with torch.inference_mode():
+        out = model(**prep.tensors(like=next(model.parameters())))
+        match, score = mutual_max(out["log_assignment"])
+    match, score = match[0].cpu().numpy(), score[0].float().cpu().numpy()
+    rows = np.flatnonzero(match >= 0)
+    rows = rows[np.argsort(-score[rows], kind="stable")][: pose.top_k]
+    cols = match[rows]
+    timings["network"] = time.perf_counter() - t
+
+    # 3. Pose from the matches (normalised frames), then optional ICP.
+    t = time.perf_counter()
+    if pose.estimator == "ransac":
+        est = ransac_pose(xs[rows], xt[cols], pose.ransac_iters, pose.inlier_threshold, pose.seed)
+    else:
+        est = svd_pose(xs[rows], xt[cols])
+    timings["pose"] = time.perf_counter() - t
+    transform = est.transform
+    if est.success and pose.icp:
+        t = time.perf_counter()
+        transform = _icp(xs, xt, prep.tgt_normals, transform, pose)
+        timings["icp"] = time.perf_counter() - t
+
+    # 4. Back to the input frames: T = N_tgt^-1 T' N_src (the scales cancel).
+    transform = (
+        compose(np.linalg.inv(prep.to_tgt), transform, prep.to_src) if est.success else np.eye(4)
+    )
+    timings["total"] = time.perf_counter() - t0
+    return RegistrationResult(
+        transform=transform,
+        success=est.success,
+        reason=est.reason,
+        src_indices=idx_s[rows],
+        tgt_indices=idx_t[cols],
+        scores=score[rows],
+        inliers=est.inliers,
+        timings=timings,
+        scale=prep.scale,
+    )

@@ -1,0 +1,84 @@
+"""The command line, run as a user runs it: a separate process, real files."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rocnet.geometry import rotation_angle_deg
+from rocnet.io import write_points
+from rocnet.model import save_checkpoint
+
+
+def rocnet(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "rocnet.cli", *map(str, args)],
+        capture_output=True, text=True, cwd=cwd, timeout=300,
+    )  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def files(overfit, tmp_path_factory):
+    d = tmp_path_factory.mktemp("cli")
+    write_points(d / "src.ply", overfit.pair.src)
+    np.save(d / "tgt.npy", overfit.pair.tgt)
+    save_checkpoint(d / "model.pt", overfit.model)
+    return d
+
+
+def test_help_lists_every_subcommand():
+    out = rocnet("--help")
+    assert out.returncode == 0
+    assert "register" in out.stdout and "demo" in out.stdout
+
+
+def test_register_prints_the_transform(files, overfit):
+    out = rocnet("register", files / "src.ply", files / "tgt.npy", "--model", files / "model.pt")
+    assert out.returncode == 0, out.stderr
+    t = np.array([[float(v) for v in line.split()] for line in out.stdout.strip().splitlines()])
+    assert t.shape == (4, 4)
+    assert rotation_angle_deg(overfit.pair.transform[:3, :3].T @ t[:3, :3]) < 1.0
+
+
+def test_register_json_and_aligned_output(files, overfit):
+    out = rocnet(
+        "register", files / "src.ply", files / "tgt.npy", "--model", files / "model.pt",
+        "--json", "--out", files / "aligned.ply", "icp=true",
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout)
+    assert np.array(result["transform"]).shape == (4, 4) and result["success"]
+    assert result["num_matches"] == len(result["matches"]) > 0
+    from rocnet.io import read_points
+
+    aligned = read_points(files / "aligned.ply")
+    truth = overfit.pair.src @ overfit.pair.transform[:3, :3].T + overfit.pair.transform[:3, 3]
+    assert np.median(np.linalg.norm(aligned - truth, axis=1)) < 0.01
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda d: d / "nope.ply", "file not found"),
+        (lambda d: (d / "x.abc").write_text("1 2 3") and d / "x.abc", "unknown file type"),
+        (lambda d: (d / "n.ply").write_bytes(b"ply\nformat ascii 1.0\n") and d / "n.ply", "header"),
+        (lambda d: np.save(d / "few.npy", np.eye(4)[:, :3]) or d / "few.npy", "at least"),
+    ],
+)  # fmt: skip
+def test_bad_input_exits_2_with_one_line(files, make, message):
+    bad = make(files)
+    out = rocnet("register", bad, files / "tgt.npy", "--model", files / "model.pt")
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and str(bad) in lines[0], out.stderr
+
+
+def test_missing_model_and_bad_override_exit_2(files):
+    out = rocnet("register", files / "src.ply", files / "tgt.npy")
+    assert out.returncode == 2 and "--model" in out.stderr
+    out = rocnet(
+        "register", files / "src.ply", files / "tgt.npy", "--model", files / "model.pt", "icpp=1"
+    )
+    assert out.returncode == 2 and "unknown key" in out.stderr

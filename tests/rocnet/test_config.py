@@ -1,0 +1,51 @@
+import pytest
+
+from pipelines.demo import DemoConfig
+from rocnet.config import ModelConfig, PoseConfig, config_hash, config_to_dict, load_config
+
+
+def test_yaml_and_overrides(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("dim: 64\nlayers: 3\ndgcnn_channels: [32, 32]\n")
+    cfg = load_config(ModelConfig, path, ["heads=8", "angle_tau=0.5"])
+    assert (cfg.dim, cfg.layers, cfg.heads, cfg.angle_tau) == (64, 3, 8, 0.5)
+    assert cfg.dgcnn_channels == (32, 32)
+    assert load_config(ModelConfig, path) != ModelConfig()
+
+
+def test_nested_sections_and_dotted_overrides(tmp_path):
+    path = tmp_path / "demo.yaml"
+    path.write_text("steps: 10\nmodel:\n  dim: 32\n")
+    cfg = load_config(DemoConfig, path, ["model.layers=2", "pose.icp=true"])
+    assert cfg.steps == 10 and cfg.model.dim == 32 and cfg.model.layers == 2 and cfg.pose.icp
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("dimm: 64\n", "unknown key"),
+        ("dim: sixty\n", "expected int"),
+        ("dim: 30\n", "multiple of heads"),
+        ("attention_mode: fast\n", "binned or exact"),
+        ("- 1\n- 2\n", "mapping"),
+        ("dim: [\n", "not valid YAML"),
+    ],
+)
+def test_bad_configs_are_refused_with_the_reason(tmp_path, text, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message):
+        load_config(ModelConfig, path)
+
+
+def test_bad_override_and_missing_file(tmp_path):
+    with pytest.raises(ValueError, match="key=value"):
+        load_config(PoseConfig, None, ["icp"])
+    with pytest.raises(ValueError, match="not found"):
+        load_config(PoseConfig, tmp_path / "nope.yaml")
+
+
+def test_hash_is_stable_and_sensitive():
+    assert config_hash(ModelConfig()) == config_hash(ModelConfig())
+    assert config_hash(ModelConfig()) != config_hash(ModelConfig(dim=64))
+    assert config_to_dict(ModelConfig())["dgcnn_channels"] == [64, 64, 128, 256]

@@ -1,0 +1,110 @@
+import numpy as np
+import pytest
+import torch
+from scipy.spatial.transform import Rotation
+
+from rocnet.geometry import (
+    apply_transform,
+    compose,
+    invert_transform,
+    kabsch,
+    kabsch_batch,
+    kabsch_triplets,
+    make_transform,
+    random_pose,
+    rotation_angle_deg,
+    sample_surface,
+)
+
+
+def test_kabsch_is_exact_on_noiseless_points():
+    rng = np.random.default_rng(1)
+    src = rng.normal(size=(50, 3))
+    pose = random_pose(rng)
+    np.testing.assert_allclose(kabsch(src, apply_transform(src, pose)), pose, atol=1e-12)
+
+
+def test_weighted_kabsch_ignores_zero_weight_outliers():
+    rng = np.random.default_rng(2)
+    src = rng.normal(size=(40, 3))
+    pose = random_pose(rng)
+    tgt = apply_transform(src, pose)
+    tgt[:10] += rng.normal(size=(10, 3))  # corrupted matches
+    w = np.r_[np.zeros(10), np.ones(30)]
+    np.testing.assert_allclose(kabsch(src, tgt, w), pose, atol=1e-12)
+    assert np.abs(kabsch(src, tgt) - pose).max() > 1e-2
+
+
+def test_kabsch_never_returns_a_reflection():
+    rng = np.random.default_rng(3)
+    src = rng.normal(size=(20, 3))
+    mirrored = src * np.array([1, 1, -1])
+    rotation = kabsch(src, mirrored)[:3, :3]
+    assert np.linalg.det(rotation) == pytest.approx(1.0)
+
+
+def test_triplet_kabsch_matches_svd_kabsch_under_noise():
+    rng = np.random.default_rng(4)
+    src = rng.normal(size=(200, 3, 3))
+    tgt = apply_transform(src, random_pose(rng)) + rng.normal(scale=0.01, size=src.shape)
+    fast, valid = kabsch_triplets(src, tgt)
+    assert valid.all()
+    np.testing.assert_allclose(fast, kabsch_batch(src, tgt), atol=1e-9)
+
+
+def test_triplet_kabsch_flags_collinear_samples():
+    line = np.array([[[0, 0, 0], [1, 1, 1], [2, 2, 2]]], dtype=float)
+    _, valid = kabsch_triplets(line, line)
+    assert not valid[0]
+
+
+def test_euler_round_trip_in_dcp_convention():
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        angles = rng.uniform(0, 45, size=3)
+        matrix = Rotation.from_euler("zyx", angles, degrees=True).as_matrix()
+        np.testing.assert_allclose(
+            Rotation.from_matrix(matrix).as_euler("zyx", degrees=True), angles, atol=1e-9
+        )
+
+
+def test_random_pose_is_within_the_modelnet_protocol():
+    rng = np.random.default_rng(6)
+    poses = np.stack([random_pose(rng) for _ in range(2000)])
+    euler = Rotation.from_matrix(poses[:, :3, :3]).as_euler("zyx", degrees=True)
+    assert euler.min() >= 0 and euler.max() <= 45
+    assert euler.max() > 44 and euler.min() < 1  # the whole range is used
+    t = poses[:, :3, 3]
+    assert np.abs(t).max() <= 0.5 and np.abs(t).max() > 0.49
+    np.testing.assert_allclose(np.linalg.det(poses[:, :3, :3]), 1.0)
+
+
+def test_invert_and_compose():
+    rng = np.random.default_rng(7)
+    a, b = random_pose(rng), random_pose(rng)
+    np.testing.assert_allclose(compose(a, invert_transform(a)), np.eye(4), atol=1e-12)
+    pts = rng.normal(size=(10, 3))
+    np.testing.assert_allclose(
+        apply_transform(pts, compose(a, b)), apply_transform(apply_transform(pts, b), a)
+    )
+
+
+def test_apply_transform_agrees_between_numpy_and_torch():
+    rng = np.random.default_rng(8)
+    pts, pose = rng.normal(size=(2, 30, 3)), np.stack([random_pose(rng), random_pose(rng)])
+    out = apply_transform(torch.from_numpy(pts), torch.from_numpy(pose)).numpy()
+    np.testing.assert_allclose(out, apply_transform(pts, pose), atol=1e-12)
+
+
+def test_rotation_angle():
+    r = make_transform(Rotation.from_euler("z", 30, degrees=True).as_matrix(), np.zeros(3))
+    assert rotation_angle_deg(r[:3, :3]) == pytest.approx(30.0)
+
+
+def test_surface_sampling_is_by_area_and_deterministic():
+    # Two triangles of area 1/2 and 1/2 * 9: the larger gets ~90% of the samples.
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [10, 0, 0], [13, 0, 0], [10, 3, 0]], float)
+    f = np.array([[0, 1, 2], [3, 4, 5]])
+    pts = sample_surface(v, f, 10_000, np.random.default_rng(0))
+    assert abs((pts[:, 0] >= 10).mean() - 0.9) < 0.02
+    np.testing.assert_array_equal(pts, sample_surface(v, f, 10_000, np.random.default_rng(0)))

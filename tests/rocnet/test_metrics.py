@@ -1,0 +1,53 @@
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from rocnet.geometry import make_transform
+from rocnet.metrics import matching_metrics, registration_metrics
+
+
+def pose(z_deg=0.0, t=(0, 0, 0)):
+    return make_transform(Rotation.from_euler("z", z_deg, degrees=True).as_matrix(), np.array(t))
+
+
+def test_identity_gives_zero_error_and_full_recall():
+    m = registration_metrics(np.stack([np.eye(4)] * 3), np.stack([np.eye(4)] * 3))
+    assert all(m[k] == 0 for k in ("rmse_r", "mae_r", "rmse_t", "mae_t", "rot_err_mean"))
+    assert m["recall_1deg_0.01"] == 1.0 and m["recall_5deg_0.05"] == 1.0
+
+
+def test_hand_computed_errors():
+    # Pair 1: 10 degrees about z, exact translation. Pair 2: exact rotation, t off by (0.3, 0, 0.4).
+    pred = np.stack([pose(10), pose(0, (0.3, 0, 0.4))])
+    gt = np.stack([pose(0), pose(0)])
+    m = registration_metrics(pred, gt)
+    # Euler (z, y, x) differences: (10, 0, 0) and (0, 0, 0): 6 entries.
+    assert m["rmse_r"] == pytest.approx(np.sqrt(100 / 6))
+    assert m["mae_r"] == pytest.approx(10 / 6)
+    assert m["rmse_t"] == pytest.approx(np.sqrt((0.09 + 0.16) / 6))
+    assert m["mae_t"] == pytest.approx(0.7 / 6)
+    assert m["rot_err_mean"] == pytest.approx(5.0)
+    assert m["rot_err_median"] == pytest.approx(5.0)
+    assert m["trans_err_mean"] == pytest.approx(0.25)
+    assert m["recall_5deg_0.05"] == 0.0
+    assert (
+        registration_metrics(np.stack([pose(4, (0, 0.04, 0))]), np.stack([pose(0)]))[
+            "recall_5deg_0.05"
+        ]
+        == 1.0
+    )
+
+
+def test_bad_shapes_are_refused():
+    with pytest.raises(ValueError, match="4, 4"):
+        registration_metrics(np.eye(4), np.eye(4))
+
+
+def test_matching_metrics_hand_computed():
+    gt = np.array([0, 1, 2, -1, -1])
+    pred = np.array([0, 2, -1, -1, 3])  # 1 correct, 1 wrong, 1 missed, 1 right reject, 1 false
+    m = matching_metrics(pred, gt)
+    assert m["precision"] == pytest.approx(1 / 3)
+    assert m["recall"] == pytest.approx(1 / 3)
+    assert m["accuracy"] == pytest.approx(2 / 5)
+    assert m["f1"] == pytest.approx(1 / 3)

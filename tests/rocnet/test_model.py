@@ -1,0 +1,85 @@
+import pickle
+
+import numpy as np
+import pytest
+import torch
+
+from rocnet import ModelConfig, RoCNet
+from rocnet.model import save_checkpoint
+from tests.helpers import TINY, tensors
+
+
+def test_a_tiny_model_overfits_one_pair(overfit):
+    """The loss falls tenfold and the mutual-max matches reach 90% precision (80 steps)."""
+    first, last = np.mean(overfit.losses[:3]), np.mean(overfit.losses[-3:])
+    assert last < first / 10, (first, last)
+    assert overfit.precision >= 0.9
+
+
+def test_assignment_is_permutation_equivariant():
+    torch.manual_seed(0)
+    model = RoCNet(TINY).eval()
+    g = torch.Generator().manual_seed(1)
+    src, tgt = torch.randn(1, 60, 3, generator=g), torch.randn(1, 50, 3, generator=g)
+    ns = torch.nn.functional.normalize(torch.randn(1, 60, 3, generator=g), dim=-1)
+    nt = torch.nn.functional.normalize(torch.randn(1, 50, 3, generator=g), dim=-1)
+    perm = torch.randperm(60, generator=g)
+    with torch.no_grad():
+        a = model(src, tgt, ns, nt)["log_assignment"]
+        b = model(src[:, perm], tgt, ns[:, perm], nt)["log_assignment"]
+    torch.testing.assert_close(b[:, :-1], a[:, :-1][:, perm], atol=1e-4, rtol=1e-4)
+
+
+def test_batched_equals_unbatched():
+    torch.manual_seed(0)
+    model = RoCNet(TINY).eval()
+    g = torch.Generator().manual_seed(2)
+    x = [torch.randn(2, 40, 3, generator=g) for _ in range(2)]
+    n = [
+        torch.nn.functional.normalize(torch.randn(2, 40, 3, generator=g), dim=-1) for _ in range(2)
+    ]
+    with torch.no_grad():
+        both = model(x[0], x[1], n[0], n[1])["log_assignment"]
+        one = model(x[0][1:], x[1][1:], n[0][1:], n[1][1:])["log_assignment"]
+    torch.testing.assert_close(both[1:], one, atol=1e-4, rtol=1e-4)
+
+
+def test_checkpoint_round_trip_with_weights_only(overfit, tmp_path):
+    path = tmp_path / "model.pt"
+    save_checkpoint(path, overfit.model, step=80)
+    assert not list(tmp_path.glob("*.tmp"))
+    payload = torch.load(path, weights_only=True)  # plain containers and tensors only
+    assert payload["model_config"]["dim"] == TINY.dim and payload["step"] == 80
+    loaded = RoCNet.from_checkpoint(path)
+    assert loaded.config == overfit.model.config
+    x = tensors(overfit.pair)
+    with torch.no_grad():
+        torch.testing.assert_close(loaded(**x)["scores"], overfit.model(**x)["scores"])
+
+
+def test_a_pickled_payload_is_refused(tmp_path):
+    class Evil:
+        def __reduce__(self):
+            return (print, ("owned",))
+
+    path = tmp_path / "evil.pt"
+    path.write_bytes(pickle.dumps({"model": Evil(), "model_config": {}}, protocol=2))
+    with pytest.raises(ValueError, match="cannot be loaded safely"):
+        RoCNet.from_checkpoint(path)
+
+
+def test_bad_checkpoints_are_clear_errors(tmp_path):
+    with pytest.raises(ValueError, match="not found"):
+        RoCNet.from_checkpoint(tmp_path / "missing.pt")
+    (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="junk.pt"):
+        RoCNet.from_checkpoint(tmp_path / "junk.pt")
+    torch.save({"model": RoCNet(TINY).state_dict(), "model_config": {"dim": 64}}, tmp_path / "x.pt")
+    with pytest.raises(ValueError, match="do not fit"):
+        RoCNet.from_checkpoint(tmp_path / "x.pt")
+
+
+def test_paper_defaults():
+    c = ModelConfig()
+    assert (c.dim, c.heads, c.layers, c.dgcnn_k) == (96, 4, 6, 20)
+    assert (c.normal_radius, c.normal_max_nn, c.gap_alpha) == (0.3, 128, 0.5)

@@ -1,0 +1,85 @@
+import numpy as np
+import pytest
+import torch
+
+from rocnet import RoCNet, register
+from rocnet.geometry import apply_transform, rotation_angle_deg
+from tests.helpers import TINY
+
+
+def errors(pred, gt):
+    rot = float(rotation_angle_deg(gt[:3, :3].T @ pred[:3, :3]))
+    return rot, float(np.linalg.norm(gt[:3, 3] - pred[:3, 3]))
+
+
+def test_register_recovers_the_pose_of_the_trained_pair(overfit):
+    pair = overfit.pair
+    result = register(pair.src, pair.tgt, overfit.model)
+    assert result.success, result.reason
+    rot, trans = errors(result.transform, pair.transform)
+    assert rot < 1.0 and trans < 0.01
+    assert result.num_matches >= 100 and result.inlier_count >= 50
+    assert set(result.timings) >= {"prepare", "network", "pose", "total"}
+    # Matches index the input arrays, and the inliers really do align.
+    moved = apply_transform(pair.src[result.src_indices[result.inliers]], pair.transform)
+    assert np.linalg.norm(moved - pair.tgt[result.tgt_indices[result.inliers]], axis=1).max() < 0.06
+
+
+def test_register_is_unit_free(overfit):
+    """Clouds in millimetres register like the same clouds in metres."""
+    pair = overfit.pair
+    gt = pair.transform.copy()
+    gt[:3, 3] *= 1000
+    result = register(pair.src * 1000, pair.tgt * 1000, overfit.model)
+    rot, trans = errors(result.transform, gt)
+    assert result.success and rot < 1.0 and trans < 10.0
+    assert result.scale == pytest.approx(
+        1 / (1000 * np.linalg.norm(pair.src - pair.src.mean(0), axis=1).max())
+    )
+
+
+def test_svd_and_icp_options(overfit):
+    pair = overfit.pair
+    svd = register(pair.src, pair.tgt, overfit.model, estimator="svd")
+    icp = register(pair.src, pair.tgt, overfit.model, icp=True)
+    assert svd.success and icp.success and "icp" in icp.timings
+    assert errors(icp.transform, pair.transform)[0] < 1.0
+
+
+def test_large_clouds_are_subsampled_and_indices_still_refer_to_the_input(overfit):
+    rng = np.random.default_rng(0)
+    pair = overfit.pair
+    src = np.r_[pair.src, pair.src + rng.normal(scale=1e-3, size=pair.src.shape)]
+    result = register(src, pair.tgt, overfit.model, num_points=150)
+    assert result.src_indices.max() < len(src)
+    assert len(np.unique(result.src_indices)) == len(result.src_indices)
+
+
+def test_no_matches_give_a_failed_result_not_a_crash():
+    model = RoCNet(TINY).eval()
+    with torch.no_grad():
+        model.bin_score.fill_(100.0)  # every point prefers its dustbin
+    src = np.random.default_rng(1).normal(size=(100, 3))
+    result = register(src, src + 0.1, model)
+    assert not result.success and "too few" in result.reason
+    assert result.num_matches == 0
+    np.testing.assert_array_equal(result.transform, np.eye(4))
+
+
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        (np.full((50, 3), np.nan), "NaN"),
+        (np.zeros((5, 3)), "at least"),
+        (np.zeros((50, 2)), "shape"),
+        (np.ones((50, 3)), "identical"),
+        ([["a", "b", "c"]] * 50, "numeric"),
+    ],
+)
+def test_bad_clouds_raise_value_errors_naming_the_argument(overfit, bad, message):
+    good = overfit.pair.tgt
+    with pytest.raises(ValueError, match=message) as e:
+        register(bad, good, overfit.model)
+    assert str(e.value).startswith("src")
+    with pytest.raises(ValueError, match="tgt"):
+        register(good, bad, overfit.model)
