@@ -57,7 +57,6 @@ bench: setup
 	$(BIN)/python benchmarks/attention.py
 	$(BIN)/python benchmarks/inference.py
 	$(BIN)/python benchmarks/ransac.py
-	$(BIN)/python benchmarks/normals.py
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .ruff_cache

@@ -63,9 +63,8 @@ class GeometricSelfAttention(nn.Module):
         r = self.r(table).unflatten(-1, (self.heads, self.head_dim))  # (K, H, Dh)
         per_bin = torch.einsum("bhnd,khd->bhnk", q, r)  # (B, H, N, K)
         shape = (q.shape[0], self.heads, *bins.index.shape[1:])  # (B, H, N, N)
-        lo = bins.index[:, None].expand(shape)
-        below = per_bin.gather(-1, lo)
-        above = per_bin.gather(-1, lo + 1)
+        below = per_bin.gather(-1, bins.index[:, None].expand(shape))  # views, no copies per head
+        above = per_bin.gather(-1, (bins.index + 1)[:, None].expand(shape))
         w = bins.weight[:, None]
         return below + w * (above - below)
 

@@ -94,54 +94,43 @@ def kabsch_triplets(src: np.ndarray, tgt: np.ndarray) -> tuple[np.ndarray, np.nd
     atan2(sum a x b, sum a . b). That equals ``kabsch_batch`` (for triangles of the same
     orientation, which the true matches are) without a batched SVD.
     """
-    cs, ct = src.mean(1), tgt.mean(1)  # (B, 3)
-    ps, pt = src - cs[:, None], tgt - ct[:, None]  # (B, 3, 3)
-
-    def frame(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-        normal = np.stack(
-            [
-                e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1],
-                e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2],
-                e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0],
-            ],
-            axis=1,
-        )
-        area = np.sqrt((normal * normal).sum(-1))
-        n = normal / np.maximum(area, 1e-12)[:, None]
-        u = p[:, 0] / np.maximum(np.sqrt((p[:, 0] * p[:, 0]).sum(-1)), 1e-12)[:, None]
-        v = np.stack(
-            [
-                n[:, 1] * u[:, 2] - n[:, 2] * u[:, 1],
-                n[:, 2] * u[:, 0] - n[:, 0] * u[:, 2],
-                n[:, 0] * u[:, 1] - n[:, 1] * u[:, 0],
-            ],
-            axis=1,
-        )
-        return np.stack([u, v, n], axis=-1), area  # columns u, v, n: (B, 3, 3)
-
-    frames, areas = frame(np.concatenate([ps, pt]))  # both clouds in one pass
-    fs, ft = frames[: len(src)], frames[len(src) :]
-    area_s, area_t = areas[: len(src)], areas[len(src) :]
-    a = ps @ fs[:, :, :2]  # (B, 3, 2) in-plane coordinates
-    b = pt @ ft[:, :, :2]
-    sin = (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]).sum(-1)
-    cos = (a * b).sum((-1, -2))
-    norm = np.maximum(np.hypot(sin, cos), 1e-12)
+    b = len(src)
+    # Components as contiguous rows: pts[k, c] is coordinate c of the k-th point, (2B,).
+    pts = np.ascontiguousarray(np.concatenate([src, tgt]).transpose(1, 2, 0))  # (3, 3, 2B)
+    centre = pts.mean(0)  # (3, 2B)
+    p = pts - centre
+    normal = _cross(p[1] - p[0], p[2] - p[0])  # (3, 2B)
+    area = np.sqrt((normal * normal).sum(0))
+    n = normal / np.maximum(area, 1e-300)
+    u = p[0] / np.maximum(np.sqrt((p[0] * p[0]).sum(0)), 1e-300)
+    v = _cross(n, u)
+    pu, pv = (p * u).sum(1), (p * v).sum(1)  # in-plane coordinates of each point: (3, 2B)
+    sin = (pu[:, :b] * pv[:, b:] - pv[:, :b] * pu[:, b:]).sum(0)
+    cos = (pu[:, :b] * pu[:, b:] + pv[:, :b] * pv[:, b:]).sum(0)
+    norm = np.maximum(np.hypot(sin, cos), 1e-300)
     c, s = cos / norm, sin / norm
-    # R = Ft Rz(theta) Fs^T, with Ft Rz = [c u_t + s v_t, -s u_t + c v_t, n_t].
-    ut, vt, nt = ft[:, :, 0], ft[:, :, 1], ft[:, :, 2]
-    rotated = np.stack(
-        [c[:, None] * ut + s[:, None] * vt, c[:, None] * vt - s[:, None] * ut, nt], axis=-1
-    )
-    rotation = rotated @ fs.swapaxes(-1, -2)
-    out = np.zeros((len(src), 4, 4))
-    out[:, :3, :3] = rotation
-    out[:, :3, 3] = ct - (rotation @ cs[:, :, None])[..., 0]
+    # R = F_t Rz(theta) F_s^T with frames F = [u, v, n]: a sum of three outer products.
+    col_u = c * u[:, b:] + s * v[:, b:]
+    col_v = c * v[:, b:] - s * u[:, b:]
+    rotation = (
+        col_u[:, None] * u[None, :, :b] + col_v[:, None] * v[None, :, :b]
+        + n[:, None, b:] * n[None, :, :b]
+    )  # (3, 3, B)  # fmt: skip
+    translation = centre[:, b:] - (rotation * centre[None, :, :b]).sum(1)  # (3, B)
+    out = np.zeros((b, 4, 4))
+    out[:, :3, :3] = rotation.transpose(2, 0, 1)
+    out[:, :3, 3] = translation.T
     out[:, 3, 3] = 1.0
-    scale = np.maximum(np.abs(ps).max((1, 2)), np.abs(pt).max((1, 2)))
-    valid = (area_s > 1e-6 * scale**2) & (area_t > 1e-6 * scale**2)
+    scale = np.abs(p).max((0, 1))
+    valid = (area[:b] > 1e-6 * scale[:b] ** 2) & (area[b:] > 1e-6 * scale[b:] ** 2)
     return out, valid
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of (3, B) component arrays."""
+    return np.stack(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def rotation_angle_deg(rotation: np.ndarray) -> np.ndarray:

@@ -7,14 +7,36 @@ A log-assignment is (B, N+1, M+1): row N and column M are the dustbins of the un
 from __future__ import annotations
 
 import torch
+from torch.utils.checkpoint import checkpoint
 
 
-def log_sinkhorn(scores: torch.Tensor, bin_score: torch.Tensor, iters: int) -> torch.Tensor:
+def _sinkhorn_steps(
+    couplings: torch.Tensor,
+    u: torch.Tensor,
+    v: torch.Tensor,
+    log_mu: torch.Tensor,
+    log_nu: torch.Tensor,
+    steps: int,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    for _ in range(steps):
+        u = log_mu - torch.logsumexp(couplings + v[:, None, :], dim=2)
+        v = log_nu - torch.logsumexp(couplings + u[:, :, None], dim=1)
+    return u, v
+
+
+def log_sinkhorn(
+    scores: torch.Tensor, bin_score: torch.Tensor, iters: int, checkpoint_every: int = 10
+) -> torch.Tensor:
     """SuperGlue's log-domain optimal transport with a dustbin.
 
     scores: (B, N, M), bin_score: () learnable -> log-assignment (B, N+1, M+1). The marginals
     are 1 for every real point and M (resp. N) for the dustbin row (resp. column), normalised by
     N + M, so the transport plan times (N + M) has rows and columns summing to those marginals.
+
+    Each iteration would keep two (B, N+1, M+1) tensors for backward: 100 iterations are the
+    largest memory cost of a training step. Under autograd the iterations therefore run in
+    checkpointed segments of ``checkpoint_every``: only the dual vectors (u, v) are kept between
+    segments, and a segment is recomputed during backward.
     """
     b, n, m = scores.shape
     one = scores.new_tensor(1.0)
@@ -28,9 +50,16 @@ def log_sinkhorn(scores: torch.Tensor, bin_score: torch.Tensor, iters: int) -> t
     log_mu = torch.cat([norm.expand(n), (one * m).log()[None] + norm]).expand(b, -1)
     log_nu = torch.cat([norm.expand(m), (one * n).log()[None] + norm]).expand(b, -1)
     u, v = torch.zeros_like(log_mu), torch.zeros_like(log_nu)
-    for _ in range(iters):
-        u = log_mu - torch.logsumexp(couplings + v[:, None, :], dim=2)
-        v = log_nu - torch.logsumexp(couplings + u[:, :, None], dim=1)
+    if torch.is_grad_enabled() and couplings.requires_grad and checkpoint_every < iters:
+        done = 0
+        while done < iters:
+            steps = min(checkpoint_every, iters - done)
+            u, v = checkpoint(
+                _sinkhorn_steps, couplings, u, v, log_mu, log_nu, steps, use_reentrant=False
+            )
+            done += steps
+    else:
+        u, v = _sinkhorn_steps(couplings, u, v, log_mu, log_nu, iters)
     return couplings + u[:, :, None] + v[:, None, :] - norm
 
 

@@ -29,16 +29,14 @@ def estimate_normals(points: np.ndarray, radius: float = 0.3, max_nn: int = 128)
     """
     points = np.asarray(points, dtype=np.float64)
     idx, counts = neighbourhoods(points, radius, max_nn)
-    valid = idx >= 0  # (N, K)
-    nbrs = points[np.where(valid, idx, 0)]  # (N, K, 3)
-    w = valid.astype(np.float64)[..., None]  # (N, K, 1)
+    valid = (idx >= 0)[..., None]  # (N, K, 1); padding -1 gathers the last point, then masked
+    offsets = (np.take(points, idx, axis=0) - points[:, None]) * valid  # x_j - x_i: (N, K, 3)
     n = np.maximum(counts, 1)[:, None].astype(np.float64)  # (N, 1)
-    mean = (nbrs * w).sum(1) / n  # (N, 3)
-    centred = (nbrs - mean[:, None]) * w
-    cov = np.einsum("nki,nkj->nij", centred, centred) / n[..., None]  # (N, 3, 3)
+    mean = offsets.sum(1) / n  # mean(S_i) - x_i: (N, 3)
+    cov = offsets.swapaxes(1, 2) @ offsets / n[..., None] - mean[:, :, None] * mean[:, None, :]
     _, vecs = np.linalg.eigh(cov)  # ascending eigenvalues
     normals = vecs[:, :, 0]  # (N, 3)
-    # Eq. (1): sum_j n_i.(x_i - x_j) = n_i.(|S_i| x_i - sum_j x_j) = |S_i| n_i.(x_i - mean_i).
-    side = np.einsum("ni,ni->n", normals, points - mean)
+    # Eq. (1): sum_j n_i.(x_i - x_j) = -|S_i| n_i.(mean(S_i) - x_i); keep n_i where it is >= 0.
+    side = -np.einsum("ni,ni->n", normals, mean)
     normals = np.where((side >= 0)[:, None], normals, -normals)
     return normals.astype(np.float32)

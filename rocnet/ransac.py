@@ -55,7 +55,7 @@ def ransac_pose(
     the result is Kabsch refit on its inliers, repeated while the inlier set grows (at most 3x).
     """
     k = len(src)
-    if k < 3 or not _non_degenerate(src, tgt):
+    if k < 3:
         return _failed(k, f"too few non-degenerate matches for a pose ({k})")
     rng = np.random.default_rng(seed)
     # Three distinct indices per hypothesis: i, i + a, i + a + b (mod K), a, b >= 1, a + b < K.
@@ -64,6 +64,8 @@ def ransac_pose(
     b = 1 + (rng.integers(0, k - 1 - a) if k > 3 else np.zeros(iters, dtype=np.int64))
     idx = np.stack([first, first + a, first + a + b], axis=1) % k  # (I, 3)
     hypotheses, valid = kabsch_triplets(src[idx], tgt[idx])  # (I, 4, 4), (I,)
+    if not valid.any():
+        return _failed(k, f"too few non-degenerate matches for a pose (all {k} collinear)")
     # Scoring is the hot loop: float32, squared distances.
     h32 = hypotheses[:, :3].astype(np.float32)  # (I, 3, 4)
     src_h = np.vstack([src.T, np.ones((1, k))]).astype(np.float32)  # (4, K) homogeneous
@@ -71,9 +73,10 @@ def ransac_pose(
     moved -= tgt.T.astype(np.float32)[None]  # residual vectors (I, 3, K)
     sq = np.einsum("ijk,ijk->ik", moved, moved)  # (I, K)
     inlier = sq < threshold**2
-    count = np.where(valid, inlier.sum(1), -1)
-    cost = np.minimum(sq, threshold**2).sum(1)  # MSAC-style tie break
-    best = np.lexsort((cost, -count))[0]
+    count = np.where(valid, np.count_nonzero(inlier, axis=1), -1)
+    tied = np.flatnonzero(count == count.max())
+    cost = np.minimum(sq[tied], threshold**2).sum(1)  # MSAC-style tie break among the best
+    best = tied[np.argmin(cost)]
     mask = inlier[best]
     if mask.sum() < 3:
         return _failed(k, f"no hypothesis has 3 inliers under {threshold}")

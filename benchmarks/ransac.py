@@ -1,0 +1,86 @@
+"""RANSAC per pair: rocnet's vectorised RANSAC against Open3D's
+``registration_ransac_based_on_correspondence`` with the same budget (256 matches, 50% outliers,
+500 iterations, threshold 0.05), both on one thread, side by side on the same inputs.
+
+    python benchmarks/ransac.py [--pairs 50]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # "on one core": set before numpy loads BLAS
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy as np  # noqa: E402
+import open3d as o3d  # noqa: E402
+from common import machine  # noqa: E402
+
+from rocnet.geometry import apply_transform, random_pose, rotation_angle_deg  # noqa: E402
+from rocnet.ransac import ransac_pose  # noqa: E402
+
+
+def inputs(seed: int, k: int = 256, outliers: float = 0.5, noise: float = 0.01):
+    rng = np.random.default_rng(seed)
+    pose = random_pose(rng)
+    src = rng.uniform(-1, 1, size=(k, 3))
+    tgt = apply_transform(src, pose) + np.clip(rng.normal(0, noise, (k, 3)), -0.05, 0.05)
+    bad = rng.permutation(k)[: int(outliers * k)]
+    tgt[bad] = rng.uniform(-1, 1, size=(len(bad), 3))
+    return src, tgt, pose
+
+
+def open3d_ransac(src, tgt, iters, threshold, seed):
+    reg = o3d.pipelines.registration
+    o3d.utility.random.seed(seed)
+    a = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(src))
+    b = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(tgt))
+    corr = o3d.utility.Vector2iVector(np.stack([np.arange(len(src))] * 2, 1).astype(np.int32))
+    result = reg.registration_ransac_based_on_correspondence(
+        a, b, corr, threshold, reg.TransformationEstimationPointToPoint(), 3, [],
+        reg.RANSACConvergenceCriteria(max_iteration=iters, confidence=1.0),
+    )  # fmt: skip
+    return np.asarray(result.transformation)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--pairs", type=int, default=50)
+    ap.add_argument("--iters", type=int, default=500)
+    ap.add_argument("--threshold", type=float, default=0.05)
+    args = ap.parse_args()
+    o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
+    times = {"rocnet": [], "open3d": []}
+    errors = {"rocnet": [], "open3d": []}
+    for seed in range(args.pairs):
+        src, tgt, pose = inputs(seed)
+        for name in times:
+            fn = (lambda *a: ransac_pose(*a).transform) if name == "rocnet" else open3d_ransac
+            fn(src, tgt, args.iters, args.threshold, seed)  # warm
+            t = time.perf_counter()
+            est = fn(src, tgt, args.iters, args.threshold, seed)
+            times[name].append(time.perf_counter() - t)
+            errors[name].append(float(rotation_angle_deg(pose[:3, :3].T @ est[:3, :3])))
+    print(f"Machine: {machine()}; OMP/OpenBLAS threads = 1, Open3D threads as configured\n")
+    print("| method | median time per pair (ms) | median rotation error (deg) | max error (deg) |")
+    print("|---|---|---|---|")
+    for name in times:
+        print(
+            f"| {name} | {statistics.median(times[name]) * 1000:.2f} "
+            f"| {statistics.median(errors[name]):.3f} | {max(errors[name]):.3f} |"
+        )
+    ratio = statistics.median(times["open3d"]) / statistics.median(times["rocnet"])
+    print(
+        f"\nOpen3D / rocnet median time: {ratio:.1f}x ({args.pairs} pairs, 256 matches, "
+        f"50% outliers, {args.iters} iterations)"
+    )
+
+
+if __name__ == "__main__":
+    main()
