@@ -32,6 +32,10 @@ sysdeps:
 	    fi; \
 	  fi; \
 	else echo "not a Debian system: make sure libusb-1.0, libGL and libEGL are installed"; fi
+	@$(PYTHON) -c "import ensurepip, sys; assert sys.version_info >= (3, 11)" 2>/dev/null || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    apt-get install -y -qq python3-venv >/dev/null; \
+	  else echo "need Python >= 3.11 with venv: sudo apt-get install -y python3 python3-venv"; exit 1; fi; }
 
 $(STAMP): pyproject.toml constraints.txt
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)

@@ -104,7 +104,11 @@ def main() -> None:
     for n in args.sizes:
         b, e = rows[("binned", n)], rows.get(("exact", n))
         if e is None:
-            e = dict.fromkeys(("attention_s", "train_s", "peak_mib", "infer_s"), float("nan"))
+            print(
+                f"| {n} | not run / {b['attention_s']:.2f} | | not run / {b['train_s']:.2f} | "
+                f"| not run / {b['peak_mib']:.0f} | not run / {b['infer_s']:.2f} |"
+            )
+            continue
         print(
             f"| {n} | {e['attention_s']:.2f} / {b['attention_s']:.2f} "
             f"| {e['attention_s'] / b['attention_s']:.1f}x "

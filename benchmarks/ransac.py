@@ -67,7 +67,8 @@ def main() -> None:
             est = fn(src, tgt, args.iters, args.threshold, seed)
             times[name].append(time.perf_counter() - t)
             errors[name].append(float(rotation_angle_deg(pose[:3, :3].T @ est[:3, :3])))
-    print(f"Machine: {machine()}; OMP/OpenBLAS threads = 1, Open3D threads as configured\n")
+    threads = "OMP_NUM_THREADS = OPENBLAS_NUM_THREADS = 1 (BLAS and Open3D's OpenMP)"
+    print(f"Machine: {machine()}; {threads}\n")
     print("| method | median time per pair (ms) | median rotation error (deg) | max error (deg) |")
     print("|---|---|---|---|")
     for name in times:

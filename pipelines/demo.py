@@ -1,6 +1,7 @@
 """The registration demo: train a small RoCNet on generated shapes for a fixed number of steps,
-then register a partial + noisy pair of an unseen shape instance and print the recovered
-transform next to the true one. Everything is generated; nothing is downloaded.
+then register partial + noisy pairs of unseen shape instances: print the recovered transform of
+the first next to the true one, and the median errors over all of them, without and with ICP.
+Everything is generated; nothing is downloaded.
 
     python -m pipelines.demo [--config pipelines/configs/demo.yaml] [--workdir runs/demo] [k=v ...]
 """
@@ -23,6 +24,7 @@ from rocnet import ModelConfig, PoseConfig, RoCNet, register
 from rocnet.config import config_to_dict, load_config
 from rocnet.geometry import rotation_angle_deg
 from rocnet.matching import dense_assignment, gap_loss
+from rocnet.metrics import registration_metrics
 from rocnet.model import save_checkpoint
 from rocnet.registration import prepare
 
@@ -35,6 +37,7 @@ class DemoConfig:
     lr: float = 1e-3
     train_points: int = 512
     test_points: int = 1024
+    test_pairs: int = 8
     protocol: str = "partial_noise"
     seed: int = 0
     model: ModelConfig = field(default_factory=ModelConfig)
@@ -81,14 +84,23 @@ def main(args: argparse.Namespace) -> int:
     save_checkpoint(ckpt, model, demo_config=config_to_dict(cfg))
     train_s = time.perf_counter() - t0
 
-    # A test pair: seeds are drawn from [1, 2^31) in training; seed 0 is never trained on.
+    # Test pairs: training draws shape seeds from [1, 2^31), so seed 0 instances are unseen.
     rng = np.random.default_rng(cfg.seed + 1)
-    shape = make_shape(int(rng.integers(NUM_CATEGORIES)), seed=0)
-    pair = make_pair(shape.points, cfg.protocol, rng, cfg.test_points, cfg.test_points * 3 // 4)
-    result = register(pair.src, pair.tgt, model, pose=cfg.pose)
+    rows = {"RoCNet + RANSAC": [], "RoCNet + RANSAC + ICP": []}
+    truths = []
+    for i in range(cfg.test_pairs):
+        shape = make_shape(int(rng.integers(NUM_CATEGORIES)), seed=0)
+        pair = make_pair(shape.points, cfg.protocol, rng, cfg.test_points, cfg.test_points * 3 // 4)
+        truths.append(pair.transform)
+        for name, icp in zip(rows, (False, True), strict=True):
+            result = register(pair.src, pair.tgt, model, pose=cfg.pose, icp=icp)
+            rows[name].append(result.transform)
+            if i == 0 and not icp:
+                first = (shape, pair, result)
+
+    shape, pair, result = first
     rot_err = float(rotation_angle_deg(pair.transform[:3, :3].T @ result.transform[:3, :3]))
     t_err = float(np.linalg.norm(pair.transform[:3, 3] - result.transform[:3, 3]))
-
     np.set_printoptions(precision=4, suppress=True)
     print(f"\nTrained {cfg.steps} steps in {train_s:.0f} s; checkpoint: {ckpt}")
     print(
@@ -102,7 +114,16 @@ def main(args: argparse.Namespace) -> int:
         f"{result.num_matches} matches, {result.inlier_count} RANSAC inliers, "
         f"{result.timings['total'] * 1000:.0f} ms"
     )
-    print(f"Register your own files: rocnet register a.ply b.ply --model {ckpt}")
+    print(f"\nOn {cfg.test_pairs} unseen {cfg.protocol} pairs:")
+    print("| method | median rot. err (deg) | median trans. err | recall (5 deg, 0.05) |")
+    print("|---|---|---|---|")
+    for name, preds in rows.items():
+        m = registration_metrics(np.stack(preds), np.stack(truths))
+        print(
+            f"| {name} | {m['rot_err_median']:.2f} | {m['trans_err_median']:.4f} "
+            f"| {m['recall_5deg_0.05']:.2f} |"
+        )
+    print(f"\nRegister your own files: rocnet register a.ply b.ply --model {ckpt}")
     return 0
 
 

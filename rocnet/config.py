@@ -12,7 +12,7 @@ import json
 import math
 import types
 import typing
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -171,11 +171,3 @@ def load_config(
     data = load_yaml(path) if path is not None else {}
     data = merge(data, parse_overrides(overrides or []))
     return from_dict(cls, data, where=str(path) if path else "config")
-
-
-@dataclass(frozen=True)
-class RegistrationConfig:
-    """What ``rocnet register`` reads from a YAML file: the network and the pose estimation."""
-
-    model: ModelConfig = field(default_factory=ModelConfig)
-    pose: PoseConfig = field(default_factory=PoseConfig)

@@ -22,6 +22,13 @@ def euler_zyx_deg(rotation: np.ndarray) -> np.ndarray:
     return Rotation.from_matrix(flat).as_euler("zyx", degrees=True).reshape(*rotation.shape[:-2], 3)
 
 
+def pair_errors(pred: np.ndarray, gt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-pair isotropic errors. pred, gt: (P, 4, 4) -> rotation error in degrees (P,) (the
+    angle of R_gt^T R_pred) and translation error norm (P,)."""
+    rot = rotation_angle_deg(np.swapaxes(gt[:, :3, :3], 1, 2) @ pred[:, :3, :3])
+    return rot, np.linalg.norm(pred[:, :3, 3] - gt[:, :3, 3], axis=1)
+
+
 def registration_metrics(
     pred: np.ndarray, gt: np.ndarray, thresholds=RECALL_THRESHOLDS
 ) -> dict[str, float]:
@@ -32,8 +39,7 @@ def registration_metrics(
         raise ValueError(f"expected two (P, 4, 4) arrays with P >= 1, got {pred.shape}, {gt.shape}")
     d_euler = euler_zyx_deg(pred[:, :3, :3]) - euler_zyx_deg(gt[:, :3, :3])  # (P, 3)
     d_t = pred[:, :3, 3] - gt[:, :3, 3]  # (P, 3)
-    rot = rotation_angle_deg(np.swapaxes(gt[:, :3, :3], 1, 2) @ pred[:, :3, :3])  # (P,)
-    trans = np.linalg.norm(d_t, axis=1)
+    rot, trans = pair_errors(pred, gt)  # (P,), (P,)
     out = {
         "rmse_r": float(np.sqrt(np.mean(d_euler**2))),
         "mae_r": float(np.mean(np.abs(d_euler))),

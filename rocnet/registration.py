@@ -146,7 +146,13 @@ def register(
     pose gives a result with ``success=False``, the identity transform and the reason.
     """
     t0 = time.perf_counter()
-    pose = dataclasses.replace(pose or PoseConfig(), **overrides)
+    try:
+        pose = dataclasses.replace(pose or PoseConfig(), **overrides)
+    except TypeError:
+        known = sorted(f.name for f in dataclasses.fields(PoseConfig))
+        raise ValueError(
+            f"register: unknown option(s) {sorted(overrides)}; known: {known}"
+        ) from None
     if isinstance(model, str | Path):
         model = RoCNet.from_checkpoint(model)
     if not isinstance(model, RoCNet):

@@ -5,6 +5,7 @@ steps: 500
 lr: 1.0e-3
 train_points: 512       # the crop keeps 3/4 of them (384), as 768 of 1024 in the paper
 test_points: 1024
+test_pairs: 8          # unseen instances (shape seed 0) registered after training
 protocol: partial_noise
 seed: 0
 model:

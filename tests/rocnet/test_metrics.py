@@ -3,7 +3,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from rocnet.geometry import make_transform
-from rocnet.metrics import matching_metrics, registration_metrics
+from rocnet.metrics import matching_metrics, pair_errors, registration_metrics
 
 
 def pose(z_deg=0.0, t=(0, 0, 0)):
@@ -20,6 +20,9 @@ def test_hand_computed_errors():
     # Pair 1: 10 degrees about z, exact translation. Pair 2: exact rotation, t off by (0.3, 0, 0.4).
     pred = np.stack([pose(10), pose(0, (0.3, 0, 0.4))])
     gt = np.stack([pose(0), pose(0)])
+    rot, trans = pair_errors(pred, gt)
+    np.testing.assert_allclose(rot, [10.0, 0.0], atol=1e-6)
+    np.testing.assert_allclose(trans, [0.0, 0.5], atol=1e-12)
     m = registration_metrics(pred, gt)
     # Euler (z, y, x) differences: (10, 0, 0) and (0, 0, 0): 6 entries.
     assert m["rmse_r"] == pytest.approx(np.sqrt(100 / 6))

@@ -83,3 +83,8 @@ def test_bad_clouds_raise_value_errors_naming_the_argument(overfit, bad, message
     assert str(e.value).startswith("src")
     with pytest.raises(ValueError, match="tgt"):
         register(good, bad, overfit.model)
+
+
+def test_unknown_option_is_a_value_error(overfit):
+    with pytest.raises(ValueError, match="unknown option"):
+        register(overfit.pair.src, overfit.pair.tgt, overfit.model, ransac_iterations=10)
