@@ -71,15 +71,18 @@ def _read_open3d(path: Path) -> np.ndarray:
 
 def _check_header(path: Path) -> None:
     """Catch files that Open3D would half-read: a truncated PLY, or a header-less binary."""
-    head = path.read_bytes()[:4096]
+    raw = path.read_bytes()
+    head = raw[:4096]
     suffix = path.suffix.lower()
     if suffix == ".ply":
         if not head.startswith(b"ply"):
             raise ValueError(f"{path}: not a PLY file (no 'ply' magic)")
         if b"end_header" not in head:
             raise ValueError(f"{path}: PLY header is incomplete (no end_header)")
-        header = head[: head.index(b"end_header")].decode("ascii", "replace")
-        _check_ply_body(path, header)
+        end = head.index(b"end_header")
+        _check_ply_body(
+            path, head[:end].decode("ascii", "replace"), raw[end + len(b"end_header") :]
+        )
     elif suffix == ".pcd" and b"DATA" not in head:
         raise ValueError(f"{path}: PCD header is incomplete (no DATA line)")
     elif suffix == ".xyz" and b"\x00" in head:
@@ -93,8 +96,9 @@ _PLY_SIZES = {
 }  # fmt: skip
 
 
-def _check_ply_body(path: Path, header: str) -> None:
-    """For a binary PLY whose vertex element comes first, the file must hold every vertex."""
+def _check_ply_body(path: Path, header: str, body: bytes) -> None:
+    """When the vertex element comes first, the body must hold every declared vertex (Open3D
+    would otherwise return the part it read, and print to stderr)."""
     lines = [ln.split() for ln in header.splitlines()]
     fmt = next((ln[1] for ln in lines if ln[:1] == ["format"]), None)
     if fmt is None:
@@ -105,8 +109,6 @@ def _check_ply_body(path: Path, header: str) -> None:
     count = int(elements[0][2]) if elements[0][2].isdigit() else -1
     if count <= 0:
         raise ValueError(f"{path}: PLY declares no vertices")
-    raw = path.read_bytes()
-    body = raw[raw.index(b"end_header") + len(b"end_header") :]
     if fmt == "ascii":
         rows = sum(1 for line in body.splitlines() if line.strip())
         if rows < count:

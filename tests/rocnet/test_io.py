@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import numpy as np
 import open3d as o3d
 import pytest
@@ -106,3 +108,17 @@ def test_nan_in_a_file_is_reported_with_the_file(tmp_path, cloud):
     np.save(path, cloud)
     with pytest.raises(ValueError, match=r"nan.npy.*NaN"):
         read_points(path)
+
+
+SHARED = Path(__file__).resolve().parents[3] / "shared" / "data"
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/data is not beside the checkout")
+def test_real_files_read():
+    """The Stanford Bunny range scan (ASCII PLY with an extra range_grid element) and a
+    ModelNet40 resampled shape (comma-separated x,y,z,nx,ny,nz)."""
+    bunny = read_points(SHARED / "bunny" / "bun000.ply")
+    assert bunny.shape == (40_256, 3) and np.ptp(bunny, axis=0).max() < 0.3  # metres
+    shape = next((SHARED / "modelnet40_normal_resampled_subset" / "airplane").glob("*.txt"))
+    pts = read_points(shape)
+    assert pts.shape == (10_000, 3) and np.linalg.norm(pts, axis=1).max() <= 1.0 + 1e-6
