@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from common import machine  # noqa: E402
 
-from datagen.pairs import make_pair  # noqa: E402
+from datagen.pairs import ProtocolParams, make_pair  # noqa: E402
 from datagen.shapes import make_shape  # noqa: E402
 from rocnet import ModelConfig, RoCNet, register  # noqa: E402
 from rocnet.normals import estimate_normals  # noqa: E402
@@ -43,7 +43,8 @@ def main() -> None:
     full = args.points * 4 // 3
     for i in range(args.pairs + 1):
         shape = make_shape(i % 24, seed=i)
-        pair = make_pair(shape.points, "partial_noise", rng, full, args.points)
+        params = ProtocolParams(num_points=full, partial_points=args.points)
+        pair = make_pair(shape.points, "partial_noise", rng, params)
         result = register(pair.src, pair.tgt, model)
         pts = shape.points[:1024]
         t = time.perf_counter()

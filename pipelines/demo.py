@@ -18,7 +18,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from datagen.pairs import make_pair
+from datagen.pairs import ProtocolParams, make_pair
 from datagen.shapes import NUM_CATEGORIES, make_shape
 from rocnet import ModelConfig, PoseConfig, RoCNet, register
 from rocnet.config import config_to_dict, load_config
@@ -44,6 +44,11 @@ class DemoConfig:
     pose: PoseConfig = field(default_factory=PoseConfig)
 
 
+def protocol_params(points: int) -> ProtocolParams:
+    """``points`` per cloud, cropped to 3/4 of them, as 768 of 1,024 in the paper."""
+    return ProtocolParams(num_points=points, partial_points=points * 3 // 4)
+
+
 def training_sample(pair, cfg: ModelConfig) -> dict[str, torch.Tensor]:
     """A Pair -> the network's inputs (prepared as ``register`` prepares them) and the dense
     ground truth, batch of one."""
@@ -60,9 +65,7 @@ def train(cfg: DemoConfig) -> RoCNet:
     bar = tqdm(range(cfg.steps), desc="demo: training", unit="step", file=sys.stderr)
     for _ in bar:
         shape = make_shape(int(rng.integers(NUM_CATEGORIES)), seed=int(rng.integers(1, 2**31)))
-        pair = make_pair(
-            shape.points, cfg.protocol, rng, cfg.train_points, cfg.train_points * 3 // 4
-        )
+        pair = make_pair(shape.points, cfg.protocol, rng, protocol_params(cfg.train_points))
         batch = training_sample(pair, cfg.model)
         out = model(batch["src"], batch["tgt"], batch["src_normals"], batch["tgt_normals"])
         loss = gap_loss(out["log_assignment"], batch["gt"], cfg.model.gap_alpha)
@@ -90,7 +93,7 @@ def main(args: argparse.Namespace) -> int:
     truths = []
     for i in range(cfg.test_pairs):
         shape = make_shape(int(rng.integers(NUM_CATEGORIES)), seed=0)
-        pair = make_pair(shape.points, cfg.protocol, rng, cfg.test_points, cfg.test_points * 3 // 4)
+        pair = make_pair(shape.points, cfg.protocol, rng, protocol_params(cfg.test_points))
         truths.append(pair.transform)
         for name, icp in zip(rows, (False, True), strict=True):
             result = register(pair.src, pair.tgt, model, pose=cfg.pose, icp=icp)

@@ -66,6 +66,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_register)
 
     p = sub.add_parser(
+        "datagen",
+        help="generate shuffled, augmented training pairs into webdataset shards (Ray)",
+        description="Source shapes -> pairs under the configured protocols -> webdataset "
+        "shards, one Ray task per shard. Uses RAY_ADDRESS when set, else a local Ray. "
+        "Trailing key=value words override the config, e.g. pairs_per_shape=8.",
+    )
+    p.add_argument("--config", default=None, help="YAML (default: pipelines/configs/datagen.yaml)")
+    p.add_argument("--source", nargs=2, metavar=("KIND", "PATH"), help="override the source")
+    p.add_argument("--out", help="output folder, or pipe:COMMAND with {name}")
+    p.set_defaults(func=lambda a: __import__("pipelines.datagen").datagen.main(a))
+
+    p = sub.add_parser(
         "demo",
         help="train a small model on generated shapes, then register a new pair",
         description="The registration demo on the embedded generated shapes (no download). "

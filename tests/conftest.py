@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from datagen.pairs import make_pair
+from datagen.pairs import ProtocolParams, make_pair
 from datagen.shapes import make_shape
 from rocnet import RoCNet
 from rocnet.matching import dense_assignment, gap_loss, mutual_max
@@ -23,7 +23,8 @@ def overfit() -> Overfit:
     """Train TINY on a single partial pair (256 -> 192 points) for 80 Adam steps."""
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
-    pair = make_pair(make_shape(3, 0).points, "partial", rng, num_points=256, partial_points=192)
+    params = ProtocolParams(num_points=256, partial_points=192)
+    pair = make_pair(make_shape(3, 0).points, "partial", rng, params)
     model = RoCNet(TINY)
     x = tensors(pair)
     gt = dense_assignment(torch.as_tensor(pair.corr), len(pair.src), len(pair.tgt))[None]

@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
-from datagen.pairs import PROTOCOLS, make_pair
+from datagen.pairs import PROTOCOLS, ProtocolParams, make_pair
 from datagen.shapes import NUM_CATEGORIES, make_shape
 from rocnet.geometry import apply_transform
 
@@ -20,23 +21,55 @@ def test_unknown_category_is_refused():
         make_shape(NUM_CATEGORIES, 0)
 
 
+def correspondence_error(pair):
+    moved = apply_transform(pair.src[pair.corr[:, 0]], pair.transform)
+    return np.linalg.norm(moved - pair.tgt[pair.corr[:, 1]], axis=1)
+
+
 @pytest.mark.parametrize("protocol", PROTOCOLS)
 def test_pairs_follow_the_protocol_and_their_correspondences_are_right(protocol):
     rng = np.random.default_rng(0)
+    p = ProtocolParams()
     pair = make_pair(make_shape(1, 0).points, protocol, rng)
-    n = 1024 if protocol == "clean" else 768
+    n = {"clean": 1024, "low_overlap": 717, "low_overlap_independent": 717}.get(protocol, 768)
     assert pair.src.shape == pair.tgt.shape == (n, 3)
-    moved = apply_transform(pair.src[pair.corr[:, 0]], pair.transform)
-    err = np.linalg.norm(moved - pair.tgt[pair.corr[:, 1]], axis=1)
-    bound = 0.0 if protocol != "partial_noise" else 2 * np.sqrt(3) * 0.05
-    assert err.max() <= bound + 1e-9
-    assert len(np.unique(pair.corr[:, 0])) == len(pair.corr)  # one-to-one
+    assert len(np.unique(pair.corr[:, 0])) == len(pair.corr) == len(np.unique(pair.corr[:, 1]))
+    err = correspondence_error(pair)
+    noisy = protocol not in ("clean", "partial")
+    if protocol in ("independent", "low_overlap_independent"):
+        assert err.max() < p.match_radius  # mutual nearest neighbours under the radius
+    else:  # provenance: exact, up to the two clipped noises
+        assert err.max() <= (2 * np.sqrt(3) * p.noise_clip if noisy else 1e-9)
     if protocol == "clean":
         assert len(pair.corr) == n
-    else:
+    elif protocol in ("partial", "partial_noise"):
         assert 0.8 * n < len(pair.corr) < n  # PRNet's crops share most points
+    elif protocol.startswith("low_overlap"):
+        assert len(pair.corr) < 0.75 * n  # two independent planes: much less overlap
+
+
+def test_protocol_statistics_over_many_pairs():
+    rng = np.random.default_rng(1)
+    points = make_shape(2, 0).points
+    noise, angles, trans = [], [], []
+    for _ in range(200):
+        pair = make_pair(points, "partial_noise", rng)
+        euler = Rotation.from_matrix(pair.transform[:3, :3]).as_euler("zyx", degrees=True)
+        angles.append(euler)
+        trans.append(pair.transform[:3, 3])
+        noise.append(
+            pair.tgt[pair.corr[:, 1]] - apply_transform(pair.src[pair.corr[:, 0]], pair.transform)
+        )
+    angles, trans, noise = np.array(angles), np.array(trans), np.concatenate(noise)
+    assert angles.min() >= 0 and angles.max() <= 45
+    assert np.abs(trans).max() <= 0.5
+    # n_tgt - R n_src: a component of n_tgt is within the clip, |R n_src| within sqrt(3) clips.
+    assert np.abs(noise).max() <= 0.05 + np.sqrt(3) * 0.05
+    assert 0.012 < noise.std() < 0.016  # sqrt(2) * 0.01, slightly reduced by clipping
 
 
 def test_a_shape_too_small_for_the_protocol_is_refused():
     with pytest.raises(ValueError, match="needs 1024"):
         make_pair(np.zeros((100, 3)), "clean", np.random.default_rng(0))
+    with pytest.raises(ValueError, match="needs 2048"):
+        make_pair(np.zeros((1500, 3)), "independent", np.random.default_rng(0))

@@ -1,0 +1,108 @@
+"""The Ray fan-out of datagen: one task per shard, retried, resumable, with a manifest.
+
+``generate(cfg, shapes, skipped_inputs, fingerprint)`` runs on whatever Ray it finds
+(``RAY_ADDRESS`` or a local one started by the caller). A shard that already exists with its
+record beside it is complete (shards are renamed into place only when whole) and is skipped, so a
+run killed at any point resumes without duplicates.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import ray
+from tqdm import tqdm
+
+from datagen.pairs import ProtocolParams
+from datagen.shards import plan, shard_samples, shard_seed, write_shard
+from rocnet.config import ModelConfig
+
+# Fault-injection hook for tests: when this variable names an existing folder, the first attempt
+# of each shard task leaves a marker there and kills its worker process (os._exit), as a lost
+# node would.
+FAIL_ONCE_ENV = "ROCNET_DATAGEN_FAIL_ONCE"
+
+
+def _record_path(out: str, name: str) -> Path:
+    return Path(out) / f"{name}.json"
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True))
+    os.replace(tmp, path)
+
+
+@ray.remote(max_retries=3, retry_exceptions=True)
+def shard_task(shapes, items, index: int, seed: int, out: str, params, cfg) -> dict:
+    fail_dir = os.environ.get(FAIL_ONCE_ENV)
+    if fail_dir and Path(fail_dir).is_dir():
+        marker = Path(fail_dir) / f"attempt-{index}"
+        if not marker.exists():
+            marker.touch()
+            os._exit(1)  # the worker dies mid-task: Ray must retry it elsewhere
+    samples, skipped = shard_samples(shapes, items, index, seed, params, cfg)
+    name = f"shard-{index:06d}.tar"
+    record = write_shard(out, name, samples)
+    record.update(seed=shard_seed(seed, index), skipped=skipped)
+    if not out.startswith("pipe:"):
+        _write_json(_record_path(out, name), record)
+    return record
+
+
+def generate(
+    shapes,
+    out: str,
+    weights: dict[str, float],
+    pairs_per_shape: int,
+    shard_size: int,
+    seed: int,
+    params: ProtocolParams,
+    cfg: ModelConfig,
+    manifest_extra: dict,
+    progress: bool = True,
+) -> dict:
+    """Plan, skip the complete shards, run the rest as Ray tasks, write ``manifest.json``."""
+    shards = plan(len(shapes), pairs_per_shape, weights, shard_size, seed)
+    local = not out.startswith("pipe:")
+    records: dict[int, dict] = {}
+    todo = []
+    for index, items in enumerate(shards):
+        name = f"shard-{index:06d}.tar"
+        rec = _record_path(out, name) if local else None
+        if local and rec.is_file() and (Path(out) / name).is_file():
+            records[index] = json.loads(rec.read_text())
+        else:
+            todo.append((index, items))
+    shapes_ref = ray.put(shapes)
+    pending = {
+        shard_task.remote(shapes_ref, items, index, seed, out, params, cfg): index
+        for index, items in todo
+    }
+    t0 = time.perf_counter()
+    bar = tqdm(total=len(shards), initial=len(records), desc="datagen", unit="shard",
+               disable=not progress)  # fmt: skip
+    pairs = 0
+    while pending:
+        done, _ = ray.wait(list(pending), num_returns=1)
+        for ref in done:
+            record = ray.get(ref)
+            records[pending.pop(ref)] = record
+            pairs += record["count"]
+            bar.update(1)
+            bar.set_postfix(pairs_per_s=f"{pairs / (time.perf_counter() - t0):.1f}")
+    bar.close()
+    ordered = [records[i] for i in range(len(shards))]
+    manifest = {
+        **manifest_extra,
+        "shards": [{k: r[k] for k in ("name", "count", "sha256", "seed")} for r in ordered],
+        "num_samples": sum(r["count"] for r in ordered),
+        "skipped_pairs": [s for r in ordered for s in r.get("skipped", [])],
+        "resumed_shards": len(shards) - len(todo),
+    }
+    if local:
+        _write_json(Path(out) / "manifest.json", manifest)
+    return manifest

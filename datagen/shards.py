@@ -1,0 +1,134 @@
+"""Turning pairs into webdataset shards: pure functions, free of Ray.
+
+``shard_samples`` makes the samples of one shard from its plan (deterministic from the shard's
+seed); ``write_shard`` writes them to a temporary file and renames it into place, so a reader
+never sees a partial shard, and returns the shard's record for the manifest.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from datagen.pairs import Pair, ProtocolParams, make_pair
+from datagen.sources import SourceShape
+from rocnet.config import ModelConfig
+from rocnet.data import encode_sample
+from rocnet.registration import prepare
+
+
+@dataclass(frozen=True)
+class PlanItem:
+    shape: int  # index into the source's shapes
+    protocol: str
+
+
+def plan(
+    num_shapes: int, pairs_per_shape: int, weights: dict[str, float], shard_size: int, seed: int
+) -> list[list[PlanItem]]:
+    """Every (shape, protocol) drawn by the protocol weights, shuffled globally, then cut into
+    shards, so each shard mixes shapes, classes and protocols."""
+    rng = np.random.default_rng([seed, 0xDA7A])
+    names = sorted(weights)
+    p = np.array([weights[k] for k in names], dtype=float)
+    if (p < 0).any() or p.sum() <= 0:
+        raise ValueError(f"protocol weights must be >= 0 with a positive sum, got {weights}")
+    shapes = np.repeat(np.arange(num_shapes), pairs_per_shape)
+    protocols = rng.choice(len(names), size=len(shapes), p=p / p.sum())
+    order = rng.permutation(len(shapes))
+    items = [PlanItem(int(shapes[i]), names[protocols[i]]) for i in order]
+    return [items[i : i + shard_size] for i in range(0, len(items), shard_size)]
+
+
+def shard_seed(seed: int, index: int) -> int:
+    """The seed of shard ``index``: a function of (base seed, shard index) only."""
+    return int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
+
+
+def pair_sample(pair: Pair, shape: SourceShape, cfg: ModelConfig, key: str, seed: int) -> dict:
+    """A Pair -> an encoded sample. The normals are estimated on the normalised clouds (the
+    frame ``register`` uses, where r = 0.3 is meant); normalising does not rotate, so they are
+    the normals of the stored clouds too."""
+    prep = prepare(pair.src, pair.tgt, cfg)
+    arrays = {
+        "src.npy": pair.src, "tgt.npy": pair.tgt, "src_normals.npy": prep.src_normals,
+        "tgt_normals.npy": prep.tgt_normals, "corr.npy": pair.corr, "pose.npy": pair.transform,
+    }  # fmt: skip
+    meta = {
+        **pair.meta, "shape": shape.name, "category": shape.category, "label": shape.label,
+        "seed": seed, "tags": shape.tags,
+    }  # fmt: skip
+    return encode_sample(key, arrays, meta)
+
+
+def shard_samples(
+    shapes: list[SourceShape],
+    items: list[PlanItem],
+    index: int,
+    seed: int,
+    params: ProtocolParams,
+    cfg: ModelConfig,
+) -> tuple[list[dict], list[tuple[str, str]]]:
+    """The encoded samples of shard ``index``, and the items skipped with their reasons."""
+    samples, skipped = [], []
+    base = shard_seed(seed, index)
+    for j, item in enumerate(items):
+        shape = shapes[item.shape]
+        rng = np.random.default_rng([base, j])
+        try:
+            pair = make_pair(shape.points, item.protocol, rng, params)
+        except ValueError as e:
+            skipped.append((shape.name, str(e)))
+            continue
+        samples.append(pair_sample(pair, shape, cfg, f"{index:06d}_{j:05d}", base))
+    return samples, skipped
+
+
+def sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _write_tar(fileobj, samples: list[dict]) -> None:
+    import webdataset as wds
+
+    # mtime=0 and fixed owner: two runs with the same config give byte-identical shards.
+    with wds.TarWriter(fileobj, encoder=False, mtime=0.0) as sink:
+        for sample in samples:
+            sink.write(sample)
+
+
+def write_shard(out: str, name: str, samples: list[dict]) -> dict:
+    """Write one shard. ``out`` is a folder (atomic: temporary name, fsync, os.replace) or a
+    ``pipe:COMMAND`` with ``{name}`` in it (the tar goes to the command's standard input, e.g.
+    ``pipe:aws s3 cp - s3://bucket/shards/{name}``). Returns {name, count, sha256}."""
+    if out.startswith("pipe:"):
+        import io
+
+        buf = io.BytesIO()
+        _write_tar(buf, samples)
+        data = buf.getvalue()
+        cmd = out[len("pipe:") :].format(name=name)
+        subprocess.run(cmd, shell=True, input=data, check=True)
+        return {"name": name, "count": len(samples), "sha256": hashlib.sha256(data).hexdigest()}
+    folder = Path(out)
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            _write_tar(f, samples)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, folder / name)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return {"name": name, "count": len(samples), "sha256": sha256_file(folder / name)}

@@ -1,0 +1,181 @@
+"""The training-pair schema of the webdataset shards, and the reader that streams them.
+
+A sample holds lower-case keys (webdataset lower-cases them anyway):
+
+| key | content |
+|---|---|
+| ``src.npy``, ``tgt.npy`` | (N, 3), (M, 3) float32 points |
+| ``src_normals.npy``, ``tgt_normals.npy`` | (N, 3), (M, 3) float32 PCA normals (eq. 1) |
+| ``corr.npy`` | (K, 2) int32 true matches (src row, tgt row); the rest go to the dustbins |
+| ``pose.npy`` | (4, 4) float64, maps src into tgt |
+| ``meta.json`` | source shape, class, protocol, seed, crop and noise parameters |
+
+Arrays are ``.npy`` bytes read with ``allow_pickle=False``; nothing is ever unpickled.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import logging
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+ARRAY_KEYS = ("src.npy", "tgt.npy", "src_normals.npy", "tgt_normals.npy", "corr.npy", "pose.npy")
+log = logging.getLogger(__name__)
+
+
+def encode_array(a: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, np.ascontiguousarray(a), allow_pickle=False)
+    return buf.getvalue()
+
+
+def decode_array(data: bytes, name: str) -> np.ndarray:
+    try:
+        return np.load(io.BytesIO(data), allow_pickle=False)
+    except ValueError as e:  # object arrays need pickle: refused
+        raise ValueError(f"{name}: not a plain array ({e})") from None
+
+
+def encode_sample(key: str, arrays: dict[str, np.ndarray], meta: dict) -> dict[str, bytes | str]:
+    """A sample dict for ``webdataset.TarWriter`` (values already bytes)."""
+    dtypes = {"corr.npy": np.int32, "pose.npy": np.float64}
+    out: dict[str, bytes | str] = {"__key__": key}
+    for k in ARRAY_KEYS:
+        out[k] = encode_array(np.asarray(arrays[k], dtype=dtypes.get(k, np.float32)))
+    out["meta.json"] = json.dumps(meta, sort_keys=True).encode()
+    return out
+
+
+def decode_sample(sample: dict) -> dict:
+    """Raw webdataset sample -> dict of arrays + ``meta``; ValueError on anything malformed."""
+    where = f"{sample.get('__url__', '?')}:{sample.get('__key__', '?')}"
+    missing = [k for k in (*ARRAY_KEYS, "meta.json") if k not in sample]
+    if missing:
+        raise ValueError(f"{where}: missing key(s) {missing}")
+    out = {k[:-4]: decode_array(sample[k], f"{where}:{k}") for k in ARRAY_KEYS}
+    out["meta"] = json.loads(sample["meta.json"])
+    n, m = len(out["src"]), len(out["tgt"])
+    shapes = {
+        "src": (n, 3), "tgt": (m, 3), "src_normals": (n, 3), "tgt_normals": (m, 3),
+        "pose": (4, 4),
+    }  # fmt: skip
+    for k, shape in shapes.items():
+        if out[k].shape != shape:
+            raise ValueError(f"{where}: {k} has shape {out[k].shape}, expected {shape}")
+    corr = out["corr"]
+    if corr.ndim != 2 or corr.shape[1] != 2:
+        raise ValueError(f"{where}: corr has shape {corr.shape}, expected (K, 2)")
+    if len(corr) and (corr.min() < 0 or corr[:, 0].max() >= n or corr[:, 1].max() >= m):
+        raise ValueError(f"{where}: corr indices out of range")
+    return out
+
+
+def dense_gt(corr: np.ndarray, n: int, m: int) -> torch.Tensor:
+    """(K, 2) true matches -> the dense (N+1, M+1) assignment the gap loss takes."""
+    from rocnet.matching import dense_assignment
+
+    return dense_assignment(torch.as_tensor(corr), n, m)
+
+
+def collate(samples: list[dict]) -> dict:
+    """Stack same-sized samples into a batch: points and normals (B, N, 3), ``gt``
+    (B, N+1, M+1), ``pose`` (B, 4, 4), and the list of ``meta``."""
+    sizes = {(len(s["src"]), len(s["tgt"])) for s in samples}
+    if len(sizes) != 1:
+        raise ValueError(f"cannot batch clouds of different sizes {sorted(sizes)}; use batch 1")
+    batch = {
+        k: torch.as_tensor(np.stack([s[k] for s in samples]), dtype=torch.float32)
+        for k in ("src", "tgt", "src_normals", "tgt_normals")
+    }
+    n, m = sizes.pop()
+    batch["gt"] = torch.stack([dense_gt(s["corr"], n, m) for s in samples])
+    batch["pose"] = torch.as_tensor(np.stack([s["pose"] for s in samples]))
+    batch["meta"] = [s["meta"] for s in samples]
+    return batch
+
+
+@dataclass
+class ReadStats:
+    """Bad shards and samples seen by a reader (per process)."""
+
+    bad_shards: int = 0
+    bad_samples: int = 0
+    errors: list[str] = field(default_factory=list)
+
+    def shard_handler(self, exn: Exception) -> bool:
+        self.bad_shards += 1
+        self._log("skipping corrupt shard", exn)
+        return True  # keep going
+
+    def sample_handler(self, exn: Exception) -> bool:
+        self.bad_samples += 1
+        self._log("skipping bad sample", exn)
+        return True
+
+    def _log(self, what: str, exn: Exception) -> None:
+        message = f"{what}: {type(exn).__name__}: {exn}"
+        if len(self.errors) < 100:
+            self.errors.append(message)
+        log.warning(message)
+
+
+def split_by_rank(urls: list[str], rank: int, world: int) -> list[str]:
+    """Shards of one DDP rank for a finite pass (every rank must get at least one)."""
+    if world > len(urls):
+        raise ValueError(f"{len(urls)} shards cannot be split over {world} ranks")
+    return urls[rank::world]
+
+
+def reader(
+    urls: list[str],
+    batch_size: int = 1,
+    shuffle: int = 0,
+    resampled: bool = False,
+    rank: int = 0,
+    world: int = 1,
+    seed: int = 0,
+    stats: ReadStats | None = None,
+) -> Iterable[dict]:
+    """A webdataset pipeline over ``urls`` (local paths or ``pipe:`` URLs) -> batches.
+
+    ``resampled=True`` (training): each rank draws shards with replacement from all of them,
+    seeded by (seed, rank), forever; the training loop takes exactly its step count, so every
+    rank runs the same number of steps whatever the shard sizes. ``resampled=False``
+    (evaluation): one pass over this rank's share of the shards (``split_by_rank``).
+    Corrupt shards and malformed samples are skipped, counted in ``stats`` and logged.
+    """
+    import webdataset as wds
+
+    stats = stats if stats is not None else ReadStats()
+    if not urls:
+        raise ValueError("no shards to read")
+    if resampled:
+        shards = wds.ResampledShards(urls, seed=seed * 1_000_003 + rank, deterministic=True)
+    else:
+        shards = wds.SimpleShardList(split_by_rank(list(urls), rank, world))
+    stages = [
+        shards,
+        wds.split_by_worker,
+        wds.tarfile_to_samples(handler=stats.shard_handler),
+    ]
+    if shuffle > 0:
+        stages.append(wds.shuffle(shuffle, seed=seed * 1_000_003 + rank))
+    stages += [
+        wds.map(decode_sample, handler=stats.sample_handler),
+        wds.batched(batch_size, collation_fn=collate, partial=not resampled),
+    ]
+    pipeline = wds.DataPipeline(*stages)
+    pipeline.stats = stats
+    return pipeline
+
+
+def take(batches: Iterable[dict], steps: int) -> Iterator[dict]:
+    """Exactly ``steps`` batches from an endless (resampled) reader."""
+    it = iter(batches)
+    for _ in range(steps):
+        yield next(it)

@@ -1,0 +1,173 @@
+"""Ray datagen end to end on a real local Ray, and the reader on the shards it writes."""
+
+import dataclasses
+import io
+import json
+import subprocess
+import sys
+import tarfile
+
+import numpy as np
+import pytest
+import ray
+
+from datagen.distributed import FAIL_ONCE_ENV
+from pipelines.datagen import DatagenConfig, SourceConfig, run
+from rocnet.data import ReadStats, reader, take
+from rocnet.geometry import apply_transform
+
+
+@pytest.fixture(scope="module")
+def local_ray(tmp_path_factory):
+    fail_dir = tmp_path_factory.mktemp("faults") / "armed"  # exists only while a test arms it
+    ray.init(
+        num_cpus=2, include_dashboard=False, log_to_driver=False,
+        runtime_env={"env_vars": {FAIL_ONCE_ENV: str(fail_dir)}},
+    )  # fmt: skip
+    yield fail_dir
+    ray.shutdown()
+
+
+def config(out, **kw):
+    base = DatagenConfig(
+        source=SourceConfig(kind="generated", count=12),
+        protocols={"partial_noise": 2.0, "clean": 1.0, "low_overlap_independent": 1.0},
+        pairs_per_shape=2, shard_size=7, out=str(out), seed=11,
+    )  # fmt: skip
+    return dataclasses.replace(base, **kw)
+
+
+def read_all(folder, stats=None):
+    urls = sorted(str(p) for p in folder.glob("shard-*.tar"))
+    return list(reader(urls, batch_size=1, stats=stats))
+
+
+def test_shards_manifest_and_correspondences(local_ray, tmp_path):
+    manifest = run(config(tmp_path), progress=False)
+    assert manifest["num_samples"] == 24 and len(manifest["shards"]) == 4  # 7 + 7 + 7 + 3
+    on_disk = json.loads((tmp_path / "manifest.json").read_text())
+    assert on_disk["config_hash"] == manifest["config_hash"] and on_disk["config"]["seed"] == 11
+    assert not list(tmp_path.glob(".*tmp"))
+    batches = read_all(tmp_path)
+    assert len(batches) == 24
+    protocols = {b["meta"][0]["protocol"] for b in batches}
+    assert protocols == {"partial_noise", "clean", "low_overlap_independent"}  # mixed
+    shapes_per_shard = [
+        {b["meta"][0]["shape"] for b in read_all_shard(tmp_path, i)} for i in range(3)
+    ]
+    assert all(len(s) > 3 for s in shapes_per_shard)  # shuffled across shapes
+    for b in batches:
+        src, tgt = b["src"][0].numpy(), b["tgt"][0].numpy()
+        gt = b["gt"][0].numpy()
+        rows, cols = np.nonzero(gt[:-1, :-1])
+        err = np.linalg.norm(apply_transform(src[rows], b["pose"][0].numpy()) - tgt[cols], axis=1)
+        bound = 0.05 + np.sqrt(3) * 0.05 if b["meta"][0]["protocol"] != "clean" else 1e-5
+        assert err.max() <= bound
+        assert np.allclose(np.linalg.norm(b["src_normals"][0].numpy(), axis=1), 1, atol=1e-4)
+
+
+def read_all_shard(folder, i):
+    return list(reader([str(folder / f"shard-{i:06d}.tar")]))
+
+
+def test_same_config_same_bytes_and_a_rerun_skips_everything(local_ray, tmp_path):
+    a = run(config(tmp_path / "a"), progress=False)
+    b = run(config(tmp_path / "b"), progress=False)
+    assert [s["sha256"] for s in a["shards"]] == [s["sha256"] for s in b["shards"]]
+    again = run(config(tmp_path / "a"), progress=False)
+    assert again["resumed_shards"] == len(a["shards"]) and again["shards"] == a["shards"]
+
+
+def test_a_worker_killed_on_its_first_attempt_is_retried(local_ray, tmp_path):
+    local_ray.mkdir()  # arm the fault: each shard task's first attempt calls os._exit
+    try:
+        manifest = run(config(tmp_path / "out"), progress=False)
+    finally:
+        markers = list(local_ray.iterdir())
+        for m in markers:
+            m.unlink()
+        local_ray.rmdir()
+    assert len(markers) == len(manifest["shards"]) == 4  # every task died once
+    assert manifest["num_samples"] == 24
+    clean = run(config(tmp_path / "clean"), progress=False)
+    assert [s["sha256"] for s in manifest["shards"]] == [s["sha256"] for s in clean["shards"]]
+    assert not [p for p in (tmp_path / "out").iterdir() if p.name.startswith(".")]
+
+
+def test_reader_skips_a_corrupt_shard_and_bad_samples(local_ray, tmp_path):
+    run(config(tmp_path, protocols={"partial_noise": 1.0}), progress=False)
+    shard = tmp_path / "shard-000001.tar"
+    shard.write_bytes(shard.read_bytes()[:5000])  # truncated
+    # A shard with a pickled object array, one with a missing key, one with a wrong shape.
+    good = read_all_shard(tmp_path, 0)[0]
+    bad = tmp_path / "shard-000099.tar"
+    with tarfile.open(bad, "w") as tar:
+        for key, name, data in [
+            ("k1", "src.npy", pickled_array()),
+            ("k2", "src.npy", None),
+            ("k3", "src.npy", npy(np.zeros((5, 2)))),
+        ]:
+            for k in ("src", "tgt", "src_normals", "tgt_normals", "corr", "pose"):
+                value = (
+                    npy(good[k][0].numpy())
+                    if k not in ("corr", "pose")
+                    else npy(np.zeros((0, 2), np.int32) if k == "corr" else np.eye(4))
+                )
+                if f"{k}.npy" == name:
+                    if data is None:
+                        continue
+                    value = data
+                add(tar, f"{key}.{k}.npy", value)
+            add(tar, f"{key}.meta.json", b"{}")
+    stats = ReadStats()
+    batches = read_all(tmp_path, stats)
+    assert stats.bad_shards >= 1 and stats.bad_samples == 3
+    assert 7 + 7 + 3 <= len(batches) < 24  # the other shards are read in full
+    assert any("pickle" in e or "not a plain array" in e for e in stats.errors)
+
+
+def test_resampled_reader_gives_every_rank_the_same_steps(local_ray, tmp_path):
+    run(config(tmp_path, protocols={"partial_noise": 1.0}, shard_size=5), progress=False)
+    urls = sorted(str(p) for p in tmp_path.glob("shard-*.tar"))  # shards of 5, 5, ..., 4
+    counts = []
+    for rank in range(2):
+        stream = reader(urls, batch_size=2, shuffle=8, resampled=True, rank=rank, world=2)
+        batches = list(take(stream, 13))
+        counts.append(len(batches))
+        assert all(b["src"].shape == (2, 768, 3) for b in batches)
+    assert counts == [13, 13]
+
+
+def test_cli_refuses_an_unwritable_output_before_ray_starts(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    out = subprocess.run(
+        [sys.executable, "-m", "rocnet.cli", "datagen", "--out", str(blocker / "shards")],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert out.returncode == 2 and "cannot write" in out.stderr
+    assert "Ray" not in out.stderr
+    out = subprocess.run(
+        [sys.executable, "-m", "rocnet.cli", "datagen", "--source", "modelnet_h5",
+         str(tmp_path / "missing"), "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert out.returncode == 2 and "does not exist" in out.stderr
+
+
+def npy(a):
+    buf = io.BytesIO()
+    np.save(buf, a)
+    return buf.getvalue()
+
+
+def pickled_array():
+    buf = io.BytesIO()
+    np.save(buf, np.array([{"x": 1}], dtype=object), allow_pickle=True)
+    return buf.getvalue()
+
+
+def add(tar, name, data):
+    info = tarfile.TarInfo(name)
+    info.size = len(data)
+    tar.addfile(info, io.BytesIO(data))
