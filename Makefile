@@ -61,6 +61,7 @@ bench: setup
 	$(BIN)/python benchmarks/attention.py
 	$(BIN)/python benchmarks/inference.py
 	$(BIN)/python benchmarks/ransac.py
+	$(BIN)/python benchmarks/datagen_throughput.py
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .ruff_cache

@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import ray
+from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from datagen.pairs import ProtocolParams
@@ -44,7 +45,10 @@ def shard_task(shapes, items, index: int, seed: int, out: str, params, cfg) -> d
         if not marker.exists():
             marker.touch()
             os._exit(1)  # the worker dies mid-task: Ray must retry it elsewhere
-    samples, skipped = shard_samples(shapes, items, index, seed, params, cfg)
+    # One task per CPU: BLAS / OpenMP threads inside a task only contend with the other tasks
+    # (a 768-point normal estimate is 12 ms single-threaded, 15 ms with two threads).
+    with threadpool_limits(1):
+        samples, skipped = shard_samples(shapes, items, index, seed, params, cfg)
     name = f"shard-{index:06d}.tar"
     record = write_shard(out, name, samples)
     record.update(seed=shard_seed(seed, index), skipped=skipped)
@@ -68,6 +72,8 @@ def generate(
     """Plan, skip the complete shards, run the rest as Ray tasks, write ``manifest.json``."""
     shards = plan(len(shapes), pairs_per_shape, weights, shard_size, seed)
     local = not out.startswith("pipe:")
+    if local:
+        Path(out).mkdir(parents=True, exist_ok=True)
     records: dict[int, dict] = {}
     todo = []
     for index, items in enumerate(shards):

@@ -1,0 +1,119 @@
+"""Datagen throughput with 1 and 2 Ray workers, the cost of one pair by stage, and the reader's
+throughput, on generated shapes under partial + noise (768-point pairs).
+
+    python benchmarks/datagen_throughput.py [--shapes 96] [--pairs-per-shape 4] [--shard-size 8]
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy as np  # noqa: E402
+import ray  # noqa: E402
+from common import machine  # noqa: E402
+
+from datagen.distributed import generate  # noqa: E402
+from datagen.pairs import ProtocolParams, make_pair  # noqa: E402
+from datagen.shards import _write_tar, pair_sample  # noqa: E402
+from datagen.sources import load_generated, load_modelnet_h5  # noqa: E402
+from rocnet.config import ModelConfig  # noqa: E402
+from rocnet.data import reader  # noqa: E402
+from rocnet.registration import prepare  # noqa: E402
+
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
+
+
+def stage_costs(shapes, n: int = 40) -> dict[str, float]:
+    cfg, params = ModelConfig(), ProtocolParams()
+    out = {"crop + pose + noise": [], "normals": [], "encode + write": []}
+    rng = np.random.default_rng(0)
+    for i in range(n):
+        shape = shapes[i % len(shapes)]
+        t = time.perf_counter()
+        pair = make_pair(shape.points, "partial_noise", rng, params)
+        out["crop + pose + noise"].append(time.perf_counter() - t)
+        t = time.perf_counter()
+        prepare(pair.src, pair.tgt, cfg)
+        out["normals"].append(time.perf_counter() - t)
+        t = time.perf_counter()
+        sample = pair_sample(pair, shape, cfg, f"{i:05d}", 0)  # includes normals again
+        _write_tar(io.BytesIO(), [sample])
+        out["encode + write"].append(time.perf_counter() - t - out["normals"][-1])
+    return {k: statistics.median(v) for k, v in out.items()}
+
+
+def loading_cost() -> dict[str, float]:
+    t = time.perf_counter()
+    load_generated(24)
+    costs = {"load: generated shape": (time.perf_counter() - t) / 24}
+    h5 = SHARED / "modelnet40_ply_hdf5_2048_subset"
+    if h5.is_dir():
+        t = time.perf_counter()
+        shapes, _ = load_modelnet_h5(h5, "train")
+        costs["load: ModelNet40 h5 shape"] = (time.perf_counter() - t) / len(shapes)
+    return costs
+
+
+def throughput(shapes, workers: int, args, out: Path) -> float:
+    ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    try:
+        # Warm-up: start the workers and import torch / Open3D in them before timing.
+        generate(
+            shapes[: 2 * workers], str(out / "warmup"), {"partial_noise": 1.0}, 1, 1, 0,
+            ProtocolParams(), ModelConfig(), {}, progress=False,
+        )  # fmt: skip
+        t = time.perf_counter()
+        m = generate(
+            shapes, str(out / "run"), {"partial_noise": 1.0}, args.pairs_per_shape,
+            args.shard_size, 0,
+            ProtocolParams(), ModelConfig(), {}, progress=False,
+        )  # fmt: skip
+        return m["num_samples"] / (time.perf_counter() - t)
+    finally:
+        ray.shutdown()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--shapes", type=int, default=96)
+    ap.add_argument("--pairs-per-shape", type=int, default=4)
+    ap.add_argument("--shard-size", type=int, default=8)
+    args = ap.parse_args()
+    shapes, _ = load_generated(args.shapes)
+    with tempfile.TemporaryDirectory() as tmp:
+        rates = {w: throughput(shapes, w, args, Path(tmp) / f"w{w}") for w in (1, 2)}
+        urls = sorted(str(p) for p in (Path(tmp) / "w2" / "run").glob("shard-*.tar"))
+        for _ in reader(urls):  # warm the page cache
+            pass
+        t = time.perf_counter()
+        count = sum(len(b["meta"]) for b in reader(urls, batch_size=1))
+        read_rate = count / (time.perf_counter() - t)
+    costs = {**loading_cost(), **stage_costs(shapes)}
+    print(f"Machine: {machine()}\n")
+    n = args.shapes * args.pairs_per_shape
+    print(f"Ray datagen, {n} partial + noise pairs in shards of {args.shard_size}:\n")
+    print("| Ray workers | pairs per second |")
+    print("|---|---|")
+    for w, r in rates.items():
+        print(f"| {w} | {r:.1f} |")
+    print(f"\nSecond worker: {rates[2] / rates[1]:.2f}x\n")
+    print("| stage of one pair | median (ms) |")
+    print("|---|---|")
+    for k, v in costs.items():
+        print(f"| {k} | {v * 1000:.1f} |")
+    print(
+        f"\nReader (decode without pickle + dense ground truth + collate, batch 1): "
+        f"{read_rate:.0f} samples per second, one process"
+    )
+
+
+if __name__ == "__main__":
+    main()
