@@ -81,16 +81,48 @@ def throughput(shapes, workers: int, args, out: Path) -> float:
         ray.shutdown()
 
 
+def _plain_worker(args: tuple[int, int, int]) -> tuple[int, float]:
+    """One process generating shards without Ray or writing: the compute-only rate."""
+    from threadpoolctl import threadpool_limits
+
+    from datagen.shards import plan, shard_samples
+
+    worker, workers, num_shapes = args
+    shapes, _ = load_generated(num_shapes)
+    shards = plan(num_shapes, 4, {"partial_noise": 1.0}, 8, 0)[worker::workers]
+    with threadpool_limits(1):
+        shard_samples(shapes, shards[0], 0, 0, ProtocolParams(), ModelConfig())  # warm-up
+        t, n = time.perf_counter(), 0
+        for i, items in enumerate(shards[1:]):
+            n += len(shard_samples(shapes, items, i, 0, ProtocolParams(), ModelConfig())[0])
+        return n, time.perf_counter() - t
+
+
+def plain_processes(workers: int, num_shapes: int) -> float:
+    import multiprocessing as mp
+
+    with mp.get_context("spawn").Pool(workers) as pool:
+        results = pool.map(_plain_worker, [(w, workers, num_shapes) for w in range(workers)])
+    return sum(n for n, _ in results) / max(t for _, t in results)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--shapes", type=int, default=96)
     ap.add_argument("--pairs-per-shape", type=int, default=4)
     ap.add_argument("--shard-size", type=int, default=8)
+    ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     shapes, _ = load_generated(args.shapes)
     with tempfile.TemporaryDirectory() as tmp:
-        rates = {w: throughput(shapes, w, args, Path(tmp) / f"w{w}") for w in (1, 2)}
-        urls = sorted(str(p) for p in (Path(tmp) / "w2" / "run").glob("shard-*.tar"))
+        # Interleaved repeats (1, 2, 1, 2, ...): this machine's speed drifts between runs.
+        runs: dict[int, list[float]] = {1: [], 2: []}
+        for r in range(args.repeat):
+            for w in (1, 2):
+                runs[w].append(throughput(shapes, w, args, Path(tmp) / f"w{w}-{r}"))
+        rates = {w: statistics.median(v) for w, v in runs.items()}
+        plain = {w: plain_processes(w, args.shapes) for w in (1, 2)}
+        urls = sorted(str(p) for p in (Path(tmp) / "w2-0" / "run").glob("shard-*.tar"))
         for _ in reader(urls):  # warm the page cache
             pass
         t = time.perf_counter()
@@ -99,12 +131,19 @@ def main() -> None:
     costs = {**loading_cost(), **stage_costs(shapes)}
     print(f"Machine: {machine()}\n")
     n = args.shapes * args.pairs_per_shape
-    print(f"Ray datagen, {n} partial + noise pairs in shards of {args.shard_size}:\n")
-    print("| Ray workers | pairs per second |")
-    print("|---|---|")
+    print(
+        f"Ray datagen, {n} partial + noise pairs in shards of {args.shard_size}, median of "
+        f"{args.repeat} interleaved runs (each: {[round(x, 1) for x in runs[1]]} and "
+        f"{[round(x, 1) for x in runs[2]]}):\n"
+    )
+    print("| workers | Ray datagen, pairs per second | plain processes, no Ray, no writes |")
+    print("|---|---|---|")
     for w, r in rates.items():
-        print(f"| {w} | {r:.1f} |")
-    print(f"\nSecond worker: {rates[2] / rates[1]:.2f}x\n")
+        print(f"| {w} | {r:.1f} | {plain[w]:.1f} |")
+    print(
+        f"\nSecond worker: {rates[2] / rates[1]:.2f}x with Ray, "
+        f"{plain[2] / plain[1]:.2f}x for plain processes\n"
+    )
     print("| stage of one pair | median (ms) |")
     print("|---|---|")
     for k, v in costs.items():

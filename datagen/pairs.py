@@ -32,6 +32,10 @@ PROTOCOLS = (
 )  # fmt: skip
 
 
+# "real": a pair of real scans of one object with their true poses (``make_real_pair``).
+ALL_PROTOCOLS = (*PROTOCOLS, "real")
+
+
 @dataclass(frozen=True)
 class ProtocolParams:
     num_points: int = 1024  # paper: 1,024 points per cloud

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.pairs import Pair, ProtocolParams, make_pair
+from datagen.pairs import Pair, ProtocolParams, make_pair, make_real_pair
 from datagen.sources import SourceShape
 from rocnet.config import ModelConfig
 from rocnet.data import encode_sample
@@ -82,12 +82,27 @@ def shard_samples(
         shape = shapes[item.shape]
         rng = np.random.default_rng([base, j])
         try:
-            pair = make_pair(shape.points, item.protocol, rng, params)
+            if item.protocol == "real":
+                pair = real_pair(shapes, item.shape, rng, params)
+            else:
+                pair = make_pair(shape.points, item.protocol, rng, params)
         except ValueError as e:
             skipped.append((shape.name, str(e)))
             continue
         samples.append(pair_sample(pair, shape, cfg, f"{index:06d}_{j:05d}", base))
     return samples, skipped
+
+
+def real_pair(shapes: list[SourceShape], index: int, rng, params: ProtocolParams) -> Pair:
+    """Scan ``index`` against the next scan of the source (cyclically), with their poses."""
+    a = shapes[index]
+    others = [s for s in shapes[index + 1 :] + shapes[:index] if s.pose is not None]
+    if a.pose is None or not others:
+        raise ValueError("protocol real needs at least two scans with poses (e.g. source bunny)")
+    b = others[0]
+    pair = make_real_pair(a.points, a.pose, b.points, b.pose, rng, params.num_points)
+    pair.meta["partner"] = b.name
+    return pair
 
 
 def sha256_file(path: Path) -> str:

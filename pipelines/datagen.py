@@ -14,7 +14,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from datagen.pairs import PROTOCOLS, ProtocolParams
+from datagen.pairs import ALL_PROTOCOLS, ProtocolParams
 from datagen.sources import SOURCE_KINDS, fingerprint, load_source, unseen_categories
 from rocnet.config import ModelConfig, config_hash, config_to_dict, load_config
 
@@ -44,9 +44,9 @@ class DatagenConfig:
     model: ModelConfig = field(default_factory=ModelConfig)  # the normals' r and K_nn
 
     def __post_init__(self) -> None:
-        unknown = sorted(set(self.protocols) - set(PROTOCOLS))
+        unknown = sorted(set(self.protocols) - set(ALL_PROTOCOLS))
         if unknown:
-            raise ValueError(f"protocols: unknown {unknown}; known: {', '.join(PROTOCOLS)}")
+            raise ValueError(f"protocols: unknown {unknown}; known: {', '.join(ALL_PROTOCOLS)}")
         if self.source.kind not in SOURCE_KINDS:
             raise ValueError(f"source.kind: {self.source.kind!r} not in {SOURCE_KINDS}")
         if self.shard_size < 1 or self.pairs_per_shape < 1:

@@ -138,6 +138,45 @@ def test_resampled_reader_gives_every_rank_the_same_steps(local_ray, tmp_path):
     assert counts == [13, 13]
 
 
+SHARED = __import__("pathlib").Path(__file__).resolve().parents[3] / "shared" / "data"
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/data is absent")
+def test_real_scan_pairs_from_the_bunny(local_ray, tmp_path):
+    cfg = config(
+        tmp_path, source=SourceConfig(kind="bunny", path=str(SHARED / "bunny")),
+        protocols={"real": 1.0}, pairs_per_shape=1,
+    )  # fmt: skip
+    manifest = run(cfg, progress=False)
+    assert manifest["num_samples"] == 2  # bun000 -> bun045 and back
+    assert len(manifest["skipped_inputs"]) == 8  # listed in bun.conf, not in the folder
+    for b in read_all(tmp_path):
+        meta = b["meta"][0]
+        assert meta["protocol"] == "real" and meta["partner"] != meta["shape"]
+        rows, cols = np.nonzero(b["gt"][0].numpy()[:-1, :-1])
+        assert len(rows) > 100
+        moved = apply_transform(b["src"][0].numpy()[rows], b["pose"][0].numpy())
+        d = np.linalg.norm(moved - b["tgt"][0].numpy()[cols], axis=1)
+        assert d.max() <= meta["match_radius"] + 1e-6
+
+
+def test_unreadable_inputs_and_too_small_shapes_are_recorded_and_skipped(local_ray, tmp_path):
+    src = tmp_path / "src"
+    (src / "good").mkdir(parents=True)
+    rng = np.random.default_rng(0)
+    for i in range(3):
+        np.save(src / "good" / f"s{i}.npy", rng.normal(size=(1200, 3)))
+    np.save(src / "good" / "tiny.npy", rng.normal(size=(100, 3)))  # too few for 1,024 points
+    (src / "good" / "broken.ply").write_bytes(b"ply\ngarbage")
+    cfg = config(tmp_path / "out", source=SourceConfig(kind="folder", path=str(src)),
+                 protocols={"partial_noise": 1.0}, pairs_per_shape=1)  # fmt: skip
+    manifest = run(cfg, progress=False)
+    assert manifest["num_samples"] == 3
+    assert [s[0] for s in manifest["skipped_inputs"]] == ["good/broken.ply"]
+    assert [s[0] for s in manifest["skipped_pairs"]] == ["good/tiny.npy"]
+    assert "needs 1024" in manifest["skipped_pairs"][0][1]
+
+
 def test_cli_refuses_an_unwritable_output_before_ray_starts(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
