@@ -23,6 +23,14 @@ def machine() -> str:
     )
 
 
+def print_table(header: list[str], rows: list[list]) -> None:
+    """A markdown table, as pasted into docs/benchmarks.md."""
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for row in rows:
+        print("| " + " | ".join(str(v) for v in row) + " |")
+
+
 def median_time(fn, repeat: int = 5, warmup: int = 1) -> float:
     """Median wall time of ``fn()`` in seconds over ``repeat`` runs after ``warmup`` runs."""
     for _ in range(warmup):

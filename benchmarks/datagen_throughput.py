@@ -18,7 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 import ray  # noqa: E402
-from common import machine  # noqa: E402
+from common import machine, print_table  # noqa: E402
 
 from datagen.distributed import generate  # noqa: E402
 from datagen.pairs import ProtocolParams, make_pair  # noqa: E402
@@ -136,18 +136,17 @@ def main() -> None:
         f"{args.repeat} interleaved runs (each: {[round(x, 1) for x in runs[1]]} and "
         f"{[round(x, 1) for x in runs[2]]}):\n"
     )
-    print("| workers | Ray datagen, pairs per second | plain processes, no Ray, no writes |")
-    print("|---|---|---|")
-    for w, r in rates.items():
-        print(f"| {w} | {r:.1f} | {plain[w]:.1f} |")
+    print_table(
+        ["workers", "Ray datagen, pairs per second", "plain processes, no Ray, no writes"],
+        [[w, f"{r:.1f}", f"{plain[w]:.1f}"] for w, r in rates.items()],
+    )
     print(
         f"\nSecond worker: {rates[2] / rates[1]:.2f}x with Ray, "
         f"{plain[2] / plain[1]:.2f}x for plain processes\n"
     )
-    print("| stage of one pair | median (ms) |")
-    print("|---|---|")
-    for k, v in costs.items():
-        print(f"| {k} | {v * 1000:.1f} |")
+    print_table(
+        ["stage of one pair", "median (ms)"], [[k, f"{v * 1000:.1f}"] for k, v in costs.items()]
+    )
     print(
         f"\nReader (decode without pickle + dense ground truth + collate, batch 1): "
         f"{read_rate:.0f} samples per second, one process"

@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
-from common import machine  # noqa: E402
+from common import machine, print_table  # noqa: E402
 
 from datagen.pairs import ProtocolParams, make_pair  # noqa: E402
 from datagen.shapes import make_shape  # noqa: E402
@@ -59,10 +59,10 @@ def main() -> None:
         f"register() on partial + noise pairs of {args.points} points, paper config, "
         f"median of {args.pairs} pairs:\n"
     )
-    print("| stage | median (ms) |")
-    print("|---|---|")
-    for k, v in stages.items():
-        print(f"| {k} | {statistics.median(v) * 1000:.0f} |")
+    print_table(
+        ["stage", "median (ms)"],
+        [[k, f"{statistics.median(v) * 1000:.0f}"] for k, v in stages.items()],
+    )
     print(
         f"\nPCA normals of 1,024 points (r = 0.3, K_nn = 128): "
         f"{statistics.median(normals_1024[1:]) * 1000:.1f} ms median"

@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 import open3d as o3d  # noqa: E402
-from common import machine  # noqa: E402
+from common import machine, print_table  # noqa: E402
 
 from rocnet.geometry import apply_transform, random_pose, rotation_angle_deg  # noqa: E402
 from rocnet.ransac import ransac_pose  # noqa: E402
@@ -69,13 +69,14 @@ def main() -> None:
             errors[name].append(float(rotation_angle_deg(pose[:3, :3].T @ est[:3, :3])))
     threads = "OMP_NUM_THREADS = OPENBLAS_NUM_THREADS = 1 (BLAS and Open3D's OpenMP)"
     print(f"Machine: {machine()}; {threads}\n")
-    print("| method | median time per pair (ms) | median rotation error (deg) | max error (deg) |")
-    print("|---|---|---|---|")
-    for name in times:
-        print(
-            f"| {name} | {statistics.median(times[name]) * 1000:.2f} "
-            f"| {statistics.median(errors[name]):.3f} | {max(errors[name]):.3f} |"
-        )
+    print_table(
+        ["method", "median time per pair (ms)", "median rotation error (deg)", "max error (deg)"],
+        [
+            [n, f"{statistics.median(times[n]) * 1000:.2f}", f"{statistics.median(errors[n]):.3f}",
+             f"{max(errors[n]):.3f}"]
+            for n in times
+        ],
+    )  # fmt: skip
     ratio = statistics.median(times["open3d"]) / statistics.median(times["rocnet"])
     print(
         f"\nOpen3D / rocnet median time: {ratio:.1f}x ({args.pairs} pairs, 256 matches, "

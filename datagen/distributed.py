@@ -20,6 +20,7 @@ from tqdm import tqdm
 from datagen.pairs import ProtocolParams
 from datagen.shards import plan, shard_samples, shard_seed, write_shard
 from rocnet.config import ModelConfig
+from rocnet.io import atomic_write
 
 # Fault-injection hook for tests: when this variable names an existing folder, the first attempt
 # of each shard task leaves a marker there and kills its worker process (os._exit), as a lost
@@ -32,9 +33,8 @@ def _record_path(out: str, name: str) -> Path:
 
 
 def _write_json(path: Path, data: dict) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True))
-    os.replace(tmp, path)
+    with atomic_write(path) as f:
+        f.write(json.dumps(data, indent=2, sort_keys=True).encode())
 
 
 @ray.remote(max_retries=3, retry_exceptions=True)

@@ -8,9 +8,7 @@ never sees a partial shard, and returns the shard's record for the manifest.
 from __future__ import annotations
 
 import hashlib
-import os
 import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,6 +18,7 @@ from datagen.pairs import Pair, ProtocolParams, make_pair, make_real_pair
 from datagen.sources import SourceShape
 from rocnet.config import ModelConfig
 from rocnet.data import encode_sample
+from rocnet.io import atomic_write
 from rocnet.registration import prepare
 
 
@@ -135,15 +134,7 @@ def write_shard(out: str, name: str, samples: list[dict]) -> dict:
         cmd = out[len("pipe:") :].format(name=name)
         subprocess.run(cmd, shell=True, input=data, check=True)
         return {"name": name, "count": len(samples), "sha256": hashlib.sha256(data).hexdigest()}
-    folder = Path(out)
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            _write_tar(f, samples)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, folder / name)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return {"name": name, "count": len(samples), "sha256": sha256_file(folder / name)}
+    path = Path(out) / name
+    with atomic_write(path) as f:
+        _write_tar(f, samples)
+    return {"name": name, "count": len(samples), "sha256": sha256_file(path)}

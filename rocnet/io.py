@@ -6,6 +6,10 @@ or Open3D work, so a bad input never crashes deep inside a library.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +19,24 @@ ARRAY_FORMATS = (".npy", ".txt")
 MESH_FORMATS = (".off",)
 SUPPORTED = POINT_FORMATS + ARRAY_FORMATS + MESH_FORMATS
 MESH_SAMPLES = 10_000  # points sampled on a mesh's surface
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | Path) -> Iterator:
+    """Open a temporary file beside ``path`` for binary writing; on success it is fsynced and
+    renamed onto ``path`` (readers never see a partial file), on error it is removed and
+    ``path`` keeps its last good content."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            yield f
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def validate_cloud(points, name: str = "points", min_points: int = 3) -> np.ndarray:
@@ -189,8 +211,6 @@ def _read_off(path: Path, rng: np.random.Generator, samples: int = MESH_SAMPLES)
 
 def write_points(path: str | Path, points: np.ndarray) -> None:
     """Write a cloud to .ply / .pcd / .xyz (Open3D) or .npy, atomically."""
-    import os
-
     import open3d as o3d
 
     path = Path(path)

@@ -119,19 +119,10 @@ def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") 
 
 def save_checkpoint(path: str | Path, model: RoCNet, **extra) -> None:
     """Write {model, model_config, **extra} atomically (temporary file, then os.replace)."""
-    import os
-    import tempfile
+    from rocnet.io import atomic_write
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {"model": model.state_dict(), "model_config": config_to_dict(model.config), **extra}
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(payload, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_write(path) as f:
+        torch.save(payload, f)
