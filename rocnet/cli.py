@@ -44,6 +44,44 @@ def cmd_register(args: argparse.Namespace) -> int:
     return 0 if result.success else 1
 
 
+def cmd_train(args: argparse.Namespace) -> int:
+    import subprocess
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "pipelines" / "train.py"
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone",
+           f"--nproc-per-node={args.nproc}", str(script)]  # fmt: skip
+    if args.config:
+        cmd += ["--config", args.config]
+    if args.resume:
+        cmd.append("--resume")
+    return subprocess.call(cmd + args.override)
+
+
+def cmd_models(args: argparse.Namespace) -> int:
+    from rocnet.registry import list_versions, promote
+
+    _mlflow_env()
+    if args.models_command == "promote":
+        promote(args.name, args.version, args.alias)
+        print(f"{args.name}@{args.alias} -> version {args.version}")
+        return 0
+    rows = list_versions(args.name)
+    for r in rows:
+        aliases = ", ".join("@" + a for a in r["aliases"])
+        print(f"{r['name']}  v{r['version']}  {aliases:20s}  run {r['run_id']}")
+    if not rows:
+        print("no registered models", file=sys.stderr)
+    return 0
+
+
+def _mlflow_env() -> None:
+    import os
+
+    os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
+    os.environ.setdefault("MLFLOW_TRACKING_URI", "sqlite:///runs/mlruns.db")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="rocnet", description="RoCNet point cloud registration and its pipelines."
@@ -76,6 +114,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--source", nargs=2, metavar=("KIND", "PATH"), help="override the source")
     p.add_argument("--out", help="output folder, or pipe:COMMAND with {name}")
     p.set_defaults(func=lambda a: __import__("pipelines.datagen").datagen.main(a))
+
+    p = sub.add_parser(
+        "train",
+        help="DDP training on shards through torchrun, tracked and registered in MLflow",
+        description="Launches pipelines/train.py with torchrun (--standalone). Trailing "
+        "key=value words override TrainConfig fields, e.g. steps=1000 model.dim=64.",
+    )
+    p.add_argument("--config", default=None, help="YAML with TrainConfig fields")
+    p.add_argument("--nproc", type=int, default=1, help="processes on this node")
+    p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("models", help="list registered models, move aliases (MLflow)")
+    msub = p.add_subparsers(dest="models_command", required=True, metavar="ACTION")
+    q = msub.add_parser("list", help="versions and aliases")
+    q.add_argument("name", nargs="?")
+    q = msub.add_parser("promote", help="point an alias at a version")
+    q.add_argument("name")
+    q.add_argument("version", type=int)
+    q.add_argument("--alias", default="champion")
+    p.set_defaults(func=cmd_models)
 
     p = sub.add_parser(
         "demo",

@@ -75,6 +75,21 @@ def decode_sample(sample: dict) -> dict:
     return out
 
 
+def normalise_sample(sample: dict) -> dict:
+    """Put a decoded sample in the frame ``register`` uses (``rocnet.registration.normaliser``):
+    each cloud centred, both scaled by one factor; the pose follows. Normals are unchanged."""
+    from rocnet.geometry import apply_transform
+    from rocnet.registration import normaliser
+
+    to_src, to_tgt, scale = normaliser(sample["src"], sample["tgt"])
+    out = dict(sample)
+    out["src"] = apply_transform(sample["src"], to_src).astype(np.float32)
+    out["tgt"] = apply_transform(sample["tgt"], to_tgt).astype(np.float32)
+    out["pose"] = to_tgt @ sample["pose"] @ np.linalg.inv(to_src)
+    out["meta"] = {**sample["meta"], "normalised_scale": scale}
+    return out
+
+
 def dense_gt(corr: np.ndarray, n: int, m: int) -> torch.Tensor:
     """(K, 2) true matches -> the dense (N+1, M+1) assignment the gap loss takes."""
     from rocnet.matching import dense_assignment
@@ -140,6 +155,7 @@ def reader(
     world: int = 1,
     seed: int = 0,
     stats: ReadStats | None = None,
+    normalize: bool = False,
 ) -> Iterable[dict]:
     """A webdataset pipeline over ``urls`` (local paths or ``pipe:`` URLs) -> batches.
 
@@ -148,6 +164,8 @@ def reader(
     rank runs the same number of steps whatever the shard sizes. ``resampled=False``
     (evaluation): one pass over this rank's share of the shards (``split_by_rank``).
     Corrupt shards and malformed samples are skipped, counted in ``stats`` and logged.
+    ``normalize=True`` yields samples in ``register``'s frame (``normalise_sample``), as
+    training and validation want them.
     """
     import webdataset as wds
 
@@ -167,6 +185,7 @@ def reader(
         stages.append(wds.shuffle(shuffle, seed=seed * 1_000_003 + rank))
     stages += [
         wds.map(decode_sample, handler=stats.sample_handler),
+        *([wds.map(normalise_sample)] if normalize else []),
         wds.batched(batch_size, collation_fn=collate, partial=not resampled),
     ]
     pipeline = wds.DataPipeline(*stages)

@@ -1,0 +1,341 @@
+"""DDP training on streamed shards, tracked in MLflow (rank 0), registered at the end.
+
+torchrun-native (``env://``; gloo on CPU, NCCL on GPU). Launch with
+``rocnet train --config pipelines/configs/train.yaml [--nproc N] [--resume] [key=value ...]``
+or directly ``torchrun --nproc-per-node N pipelines/train.py --config ...``.
+
+One loop in nanoGPT's order: model, optimizer, resume, then per step: lr, micro-steps (gradient
+sync only on the last), clip, step, log, validate, checkpoint. Steps, not epochs, are counted;
+every rank takes exactly the same number of batches from a resampled reader, so uneven shards
+never hang DDP.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+from contextlib import nullcontext
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.distributed as dist
+
+from rocnet.config import ModelConfig, config_hash, config_to_dict, load_config
+from rocnet.data import ReadStats, reader, take
+from rocnet.matching import gap_loss, mutual_max
+from rocnet.metrics import matching_metrics
+from rocnet.model import RoCNet, load_checkpoint, save_checkpoint
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    train_shards: str = "runs/datagen/shards"  # a folder of shard-*.tar, or a list file of URLs
+    val_shards: str | None = None
+    model: ModelConfig = field(default_factory=ModelConfig)
+    steps: int | None = None  # the run length in optimizer steps ...
+    epochs: float | None = None  # ... or in epochs over the train manifest's sample count
+    batch_size: int = 1
+    grad_accum: int = 1
+    lr: float = 1e-4  # paper: Adam, 1e-4
+    warmup_steps: int = 100
+    min_lr_ratio: float = 0.1  # cosine decay to lr * min_lr_ratio
+    grad_clip: float = 1.0
+    shuffle: int = 64
+    seed: int = 0
+    log_every: int = 10
+    val_every: int = 100
+    val_batches: int = 16
+    checkpoint_every: int = 100
+    out_dir: str = "runs/train"
+    tracking_uri: str = "sqlite:///runs/mlruns.db"  # MLFLOW_TRACKING_URI wins when set
+    experiment: str = "rocnet"
+    model_name: str = "rocnet"
+    register: bool = True
+
+
+def shard_urls(spec: str) -> tuple[list[str], dict | None]:
+    """A folder -> its shards (and manifest); a text file -> one URL per line."""
+    path = Path(spec)
+    if path.is_dir():
+        urls = sorted(str(p) for p in path.glob("shard-*.tar"))
+        manifest = path / "manifest.json"
+        return urls, json.loads(manifest.read_text()) if manifest.is_file() else None
+    if path.is_file():
+        return [ln.strip() for ln in path.read_text().splitlines() if ln.strip()], None
+    raise ValueError(f"shards {spec!r}: no such folder or URL list")
+
+
+def lr_at(step: int, total: int, cfg: TrainConfig) -> float:
+    """Linear warmup, then cosine decay to lr * min_lr_ratio."""
+    if step < cfg.warmup_steps:
+        return cfg.lr * (step + 1) / cfg.warmup_steps
+    progress = (step - cfg.warmup_steps) / max(1, total - cfg.warmup_steps)
+    return cfg.lr * (
+        cfg.min_lr_ratio + (1 - cfg.min_lr_ratio) * 0.5 * (1 + math.cos(math.pi * progress))
+    )
+
+
+def total_steps(cfg: TrainConfig, manifest: dict | None, world: int) -> int:
+    if cfg.steps is not None:
+        return cfg.steps
+    if cfg.epochs is None or manifest is None:
+        raise ValueError("set steps, or epochs with a shard folder that has a manifest.json")
+    per_step = cfg.batch_size * cfg.grad_accum * world
+    return max(1, math.ceil(cfg.epochs * manifest["num_samples"] / per_step))
+
+
+def inputs(batch: dict, device: torch.device) -> dict[str, torch.Tensor]:
+    return {k: batch[k].to(device) for k in ("src", "tgt", "src_normals", "tgt_normals")}
+
+
+def param_checksum(model: torch.nn.Module) -> str:
+    h = hashlib.sha256()
+    for p in model.state_dict().values():
+        h.update(p.detach().cpu().contiguous().numpy().tobytes())
+    return h.hexdigest()[:16]
+
+
+@torch.no_grad()
+def validate(model: RoCNet, urls: list[str], cfg: TrainConfig, device) -> dict[str, float]:
+    """Table 5's matching metrics and the mean gap loss on the first ``val_batches`` batches."""
+    model.eval()
+    preds, truths, losses = [], [], []
+    for batch in take_upto(reader(urls, batch_size=1, normalize=True), cfg.val_batches):
+        out = model(**inputs(batch, device))
+        losses.append(gap_loss(out["log_assignment"], batch["gt"].to(device)).item())
+        match, _ = mutual_max(out["log_assignment"])
+        gt = batch["gt"][0, :-1].argmax(-1).numpy()
+        gt[gt == batch["gt"].shape[-1] - 1] = -1
+        preds.append(match[0].cpu().numpy())
+        truths.append(gt)
+    model.train()
+    if not preds:
+        return {}
+    m = matching_metrics(np.concatenate(preds), np.concatenate(truths))
+    return {f"val_{k}": v for k, v in m.items()} | {"val_loss": float(np.mean(losses))}
+
+
+def take_upto(it, n: int):
+    for i, x in enumerate(it):
+        if i >= n:
+            break
+        yield x
+
+
+class Tracker:
+    """MLflow on rank 0; metrics are buffered and survive a tracking server going away."""
+
+    def __init__(self, cfg: TrainConfig, run_id: str | None, pending: list | None):
+        import mlflow
+
+        self.mlflow = mlflow
+        uri = os.environ.get("MLFLOW_TRACKING_URI", cfg.tracking_uri)
+        artifacts = None
+        if uri.startswith("sqlite:///"):  # artifacts beside the database, not in the cwd
+            db = Path(uri[len("sqlite:///") :]).resolve()
+            db.parent.mkdir(parents=True, exist_ok=True)
+            artifacts = (db.parent / "mlartifacts").as_uri()
+        mlflow.set_tracking_uri(uri)
+        try:
+            if mlflow.get_experiment_by_name(cfg.experiment) is None:
+                mlflow.create_experiment(cfg.experiment, artifact_location=artifacts)
+            mlflow.set_experiment(cfg.experiment)
+        except Exception as e:  # noqa: BLE001 - any failure here means "cannot track"
+            raise ValueError(
+                f"MLflow tracking server {uri!r} is unreachable ({type(e).__name__})"
+            ) from None
+        self.run = mlflow.start_run(run_id=run_id)
+        self.pending: list = list(pending or [])
+
+    @property
+    def run_id(self) -> str:
+        return self.run.info.run_id
+
+    def log(self, metrics: dict[str, float], step: int) -> None:
+        self.pending.append((step, metrics))
+
+    def flush(self) -> bool:
+        from mlflow.entities import Metric
+
+        if not self.pending:
+            return True
+        now = int(time.time() * 1000)
+        batch = [Metric(k, float(v), now, s) for s, m in self.pending for k, v in m.items()]
+        try:
+            for i in range(0, len(batch), 900):
+                self.mlflow.MlflowClient().log_batch(self.run_id, metrics=batch[i : i + 900])
+        except Exception as e:  # noqa: BLE001 - keep training, keep the metrics
+            print(f"[rank 0] MLflow unavailable ({type(e).__name__}); {len(self.pending)} "
+                  "metric steps kept for later", file=sys.stderr)  # fmt: skip
+            return False
+        self.pending.clear()
+        return True
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="pipelines/train.py")
+    ap.add_argument("--config")
+    ap.add_argument("--resume", action="store_true")
+    args, extra = ap.parse_known_args(argv)
+    cfg = load_config(TrainConfig, args.config, extra)
+
+    # -- process group -------------------------------------------------------------------------
+    distributed = "RANK" in os.environ
+    cuda = torch.cuda.is_available()
+    if distributed:
+        dist.init_process_group(backend="nccl" if cuda else "gloo", init_method="env://")
+    rank = dist.get_rank() if distributed else 0
+    world = dist.get_world_size() if distributed else 1
+    local = int(os.environ.get("LOCAL_RANK", 0))
+    device = torch.device(f"cuda:{local}" if cuda else "cpu")
+    if cuda:
+        torch.cuda.set_device(device)
+    out = Path(cfg.out_dir)
+    ckpt_path = out / "checkpoints" / "last.pt"
+    train_urls, manifest = shard_urls(cfg.train_shards)
+    val_urls = shard_urls(cfg.val_shards)[0] if cfg.val_shards else []
+    steps = total_steps(cfg, manifest, world)
+
+    # -- model, optimizer, resume ----------------------------------------------------------------
+    torch.manual_seed(cfg.seed)
+    model = RoCNet(cfg.model).to(device).train()
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    start, run_id, pending = 0, None, None
+    if args.resume and ckpt_path.is_file():
+        payload = load_checkpoint(ckpt_path, map_location=device)
+        model.load_state_dict(payload["model"])
+        opt.load_state_dict(payload["optimizer"])
+        start, run_id = int(payload["step"]), payload.get("mlflow_run_id")
+        pending = json.loads(payload.get("pending_metrics", "[]"))
+        torch.set_rng_state(payload["rng_cpu"])
+    ddp = torch.nn.parallel.DistributedDataParallel(model) if distributed else model
+
+    tracker = None
+    if rank == 0:
+        tracker = Tracker(cfg, run_id, pending)
+        if run_id is None:
+            flat = {f"{k}": v for k, v in _flatten(config_to_dict(cfg)).items()}
+            tracker.mlflow.log_params(flat)
+            tracker.mlflow.set_tags({
+                "git_commit": _git_commit(), "config_hash": config_hash(cfg),
+                "manifest_hash": (manifest or {}).get("config_hash", ""), "world_size": world,
+            })  # fmt: skip
+
+    def checkpoint(step: int) -> None:
+        if rank == 0:
+            save_checkpoint(
+                ckpt_path, model, optimizer=opt.state_dict(), step=step,
+                rng_cpu=torch.get_rng_state(), mlflow_run_id=tracker.run_id,
+                pending_metrics=json.dumps(tracker.pending), train_config=config_to_dict(cfg),
+            )  # fmt: skip
+
+    # -- the loop --------------------------------------------------------------------------------
+    stats = ReadStats()
+    seed = cfg.seed + 7919 * start  # a resumed run reads a new, still deterministic stream
+    stream = reader(train_urls, cfg.batch_size, cfg.shuffle, resampled=True, rank=rank,
+                    world=world, seed=seed, stats=stats, normalize=True)  # fmt: skip
+    batches = take(stream, (steps - start) * cfg.grad_accum)
+    autocast = torch.autocast("cuda", dtype=torch.bfloat16) if cuda else nullcontext()
+    t_last, samples = time.perf_counter(), 0
+    for step in range(start, steps):
+        lr = lr_at(step, steps, cfg)
+        for group in opt.param_groups:
+            group["lr"] = lr
+        loss_sum = 0.0
+        for micro in range(cfg.grad_accum):
+            batch = next(batches)
+            sync = micro == cfg.grad_accum - 1 or not distributed
+            with nullcontext() if sync else ddp.no_sync(), autocast:
+                out_ = ddp(**inputs(batch, device))
+                loss = gap_loss(
+                    out_["log_assignment"].float(), batch["gt"].to(device), cfg.model.gap_alpha
+                )
+            (loss / cfg.grad_accum).backward()
+            loss_sum += loss.item() / cfg.grad_accum
+            samples += len(batch["meta"])
+        torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
+        opt.step()
+        opt.zero_grad(set_to_none=True)
+
+        if rank == 0:
+            now = time.perf_counter()
+            tracker.log(
+                {"loss": loss_sum, "lr": lr, "samples_per_s": samples * world / (now - t_last)},
+                step,
+            )
+            t_last, samples = now, 0
+            if val_urls and cfg.val_every and (step + 1) % cfg.val_every == 0:
+                tracker.log(validate(model, val_urls, cfg, device), step)
+            if (step + 1) % cfg.log_every == 0:
+                tracker.flush()
+        if cfg.checkpoint_every and (step + 1) % cfg.checkpoint_every == 0:
+            checkpoint(step + 1)
+
+    # -- the end: final checkpoint, artifacts, registration --------------------------------------
+    checkpoint(steps)
+    out.mkdir(parents=True, exist_ok=True)
+    rank_file = out / "ranks" / f"rank-{rank}.json"
+    rank_file.parent.mkdir(parents=True, exist_ok=True)
+    rank_file.write_text(json.dumps({
+        "rank": rank, "steps": steps, "param_checksum": param_checksum(model),
+        "bad_shards": stats.bad_shards, "bad_samples": stats.bad_samples,
+    }))  # fmt: skip
+    if rank == 0:
+        if val_urls:
+            tracker.log(validate(model, val_urls, cfg, device), steps - 1)
+        while not tracker.flush():
+            time.sleep(5)
+        import yaml
+
+        (out / "config.yaml").write_text(yaml.safe_dump(config_to_dict(cfg), sort_keys=False))
+        tracker.mlflow.log_artifact(str(out / "config.yaml"))
+        if cfg.val_shards is None and manifest is not None:
+            tracker.mlflow.log_dict(manifest, "manifest.json")
+        tracker.mlflow.log_artifact(str(ckpt_path), "checkpoints")
+        if cfg.register:
+            from rocnet.registry import log_and_register
+
+            version = log_and_register(ckpt_path, cfg.model_name)
+            print(f"registered {cfg.model_name} version {version} as @candidate "
+                  f"(run {tracker.run_id})")  # fmt: skip
+        tracker.mlflow.end_run()
+    if distributed:
+        dist.barrier()
+        dist.destroy_process_group()
+    return 0
+
+
+def _flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def _git_commit() -> str:
+    import subprocess
+
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).parent, timeout=5).stdout.strip()  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return ""
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except ValueError as e:
+        print(f"train: error: {' '.join(str(e).splitlines())}", file=sys.stderr)
+        sys.exit(2)

@@ -1,0 +1,155 @@
+"""Training through the real entry point: `rocnet train` -> torchrun -> DDP (gloo, 2 CPU ranks)
+-> MLflow (sqlite) -> a registered pyfunc."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import mlflow
+import numpy as np
+import pytest
+import torch
+import yaml
+
+from datagen.pairs import ProtocolParams, make_pair
+from datagen.shapes import make_shape
+from datagen.shards import plan, shard_samples, write_shard
+from datagen.sources import load_generated
+from rocnet.config import ModelConfig
+from rocnet.geometry import rotation_angle_deg
+
+TINY_MODEL = {
+    "dim": 32,
+    "layers": 2,
+    "dgcnn_channels": [32, 32],
+    "dgcnn_k": 10,
+    "sinkhorn_iters": 10,
+}
+
+
+def write_shards(folder: Path, sizes: list[int], seed: int) -> None:
+    """Shards of uneven sizes, straight from the datagen functions (no Ray needed here)."""
+    shapes, _ = load_generated(6, seed=seed)
+    params = ProtocolParams(num_points=128, partial_points=96)
+    items = [it for shard in plan(6, 3, {"partial_noise": 1.0}, 100, seed) for it in shard]
+    folder.mkdir(parents=True)
+    pos = 0
+    for i, n in enumerate(sizes):
+        samples, _ = shard_samples(shapes, items[pos : pos + n], i, seed, params, ModelConfig())
+        write_shard(str(folder), f"shard-{i:06d}.tar", samples)
+        pos += n
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    root = tmp_path_factory.mktemp("train")
+    write_shards(root / "train", [7, 3, 1], seed=0)  # uneven on purpose
+    write_shards(root / "val", [4], seed=1)
+    return root
+
+
+def train(root: Path, name: str, *extra: str, nproc: int = 2, timeout: int = 600):
+    cfg = {
+        "train_shards": str(root / "train"), "val_shards": str(root / "val"),
+        "model": TINY_MODEL, "steps": 24, "lr": 3e-3, "warmup_steps": 2, "log_every": 4,
+        "val_every": 12, "val_batches": 4, "checkpoint_every": 6,
+        "out_dir": str(root / name), "tracking_uri": f"sqlite:///{root / 'mlruns.db'}",
+        "model_name": name,
+    }  # fmt: skip
+    path = root / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true"}
+    env.pop("MLFLOW_TRACKING_URI", None)
+    return subprocess.run(
+        [sys.executable, "-m", "rocnet.cli", "train", "--config", str(path),
+         "--nproc", str(nproc), *extra],
+        capture_output=True, text=True, timeout=timeout, env=env, cwd=root,
+    )  # fmt: skip
+
+
+def client(root: Path) -> mlflow.MlflowClient:
+    mlflow.set_tracking_uri(f"sqlite:///{root / 'mlruns.db'}")
+    return mlflow.MlflowClient()
+
+
+def test_two_ranks_train_track_and_register(data):
+    out = train(data, "ddp")
+    assert out.returncode == 0, out.stderr[-3000:]
+    ranks = [json.loads((data / "ddp" / "ranks" / f"rank-{r}.json").read_text()) for r in (0, 1)]
+    assert ranks[0]["param_checksum"] == ranks[1]["param_checksum"]  # DDP kept them identical
+    assert ranks[0]["steps"] == ranks[1]["steps"] == 24  # uneven shards, no hang
+    c = client(data)
+    version = c.get_model_version_by_alias("ddp", "candidate")
+    run = c.get_run(version.run_id)
+    assert run.data.params["model.dim"] == "32" and run.data.params["lr"] == "0.003"
+    assert run.data.tags["config_hash"] and "git_commit" in run.data.tags
+    losses = [
+        m.value for m in sorted(c.get_metric_history(run.info.run_id, "loss"), key=lambda m: m.step)
+    ]
+    assert len(losses) == 24
+    assert np.mean(losses[-6:]) < 0.8 * np.mean(losses[:6]), losses
+    assert c.get_metric_history(run.info.run_id, "val_precision")
+    assert {"lr", "samples_per_s", "val_f1"} <= set(run.data.metrics)
+    artifacts = {a.path for a in c.list_artifacts(run.info.run_id)}
+    assert {"config.yaml", "checkpoints"} <= artifacts
+    # Checkpoints are plain containers: weights_only loading works.
+    payload = torch.load(data / "ddp" / "checkpoints" / "last.pt", weights_only=True)
+    assert payload["step"] == 24 and payload["mlflow_run_id"] == run.info.run_id
+    # The registered pyfunc loads back and registers a pair.
+    model = mlflow.pyfunc.load_model("models:/ddp@candidate")
+    rng = np.random.default_rng(5)
+    pair = make_pair(make_shape(4, 0).points, "clean", rng)
+    result = model.predict({"src": pair.src, "tgt": pair.tgt})
+    assert result["transform"].shape == (4, 4) and result["matches"].shape[1] == 2
+    assert np.isfinite(rotation_angle_deg(result["transform"][:3, :3]))
+
+
+def test_a_resumed_run_continues_in_the_same_mlflow_run(data):
+    first = train(data, "resume", "steps=12", nproc=1)
+    assert first.returncode == 0, first.stderr[-3000:]
+    c = client(data)
+    run_id = c.get_model_version_by_alias("resume", "candidate").run_id
+    second = train(data, "resume", "--resume", nproc=1)
+    assert second.returncode == 0, second.stderr[-3000:]
+    assert c.get_model_version_by_alias("resume", "candidate").run_id == run_id
+    steps = sorted(m.step for m in c.get_metric_history(run_id, "loss"))
+    assert steps == list(range(24))  # every step once: 0-11, then 12-23 after the resume
+    payload = torch.load(data / "resume" / "checkpoints" / "last.pt", weights_only=True)
+    assert payload["step"] == 24
+
+
+def test_unreachable_tracking_server_fails_before_training(data, tmp_path):
+    env = {
+        **os.environ,
+        "MLFLOW_TRACKING_URI": "http://127.0.0.1:9",  # nothing listens on the discard port
+        "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "0",
+        "MLFLOW_HTTP_REQUEST_TIMEOUT": "5",
+    }
+    script = Path(__file__).parents[2] / "pipelines" / "train.py"
+    out = subprocess.run(
+        [sys.executable, str(script), "--config", str(data / "ddp.yaml"), f"out_dir={tmp_path}"],
+        capture_output=True, text=True, timeout=300, env=env,
+    )  # fmt: skip
+    assert out.returncode == 2, out.stderr[-2000:]
+    assert "unreachable" in out.stderr and "127.0.0.1:9" in out.stderr
+    assert not (tmp_path / "checkpoints").exists()
+
+
+def test_models_list_and_promote(data):
+    if not (data / "ddp" / "checkpoints" / "last.pt").exists():
+        pytest.skip("needs the DDP run above")
+    env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{data / 'mlruns.db'}"}
+
+    def models(*args):
+        return subprocess.run([sys.executable, "-m", "rocnet.cli", "models", *args],
+                              capture_output=True, text=True, timeout=120, env=env)  # fmt: skip
+
+    listed = models("list", "ddp")
+    assert listed.returncode == 0 and "@candidate" in listed.stdout
+    promoted = models("promote", "ddp", "1", "--alias", "champion")
+    assert promoted.returncode == 0, promoted.stderr
+    assert int(client(data).get_model_version_by_alias("ddp", "champion").version) == 1
+    missing = models("promote", "ddp", "7")
+    assert missing.returncode == 2 and "no version 7" in missing.stderr and "[1]" in missing.stderr
