@@ -50,16 +50,21 @@ def data(tmp_path_factory):
     return root
 
 
-def train(root: Path, name: str, *extra: str, nproc: int = 2, timeout: int = 600):
+def write_config(root: Path, name: str, **overrides) -> Path:
     cfg = {
         "train_shards": str(root / "train"), "val_shards": str(root / "val"),
         "model": TINY_MODEL, "steps": 24, "lr": 3e-3, "warmup_steps": 2, "log_every": 4,
         "val_every": 12, "val_batches": 4, "checkpoint_every": 6,
         "out_dir": str(root / name), "tracking_uri": f"sqlite:///{root / 'mlruns.db'}",
-        "model_name": name,
+        "model_name": name, **overrides,
     }  # fmt: skip
     path = root / f"{name}.yaml"
     path.write_text(yaml.safe_dump(cfg))
+    return path
+
+
+def train(root: Path, name: str, *extra: str, nproc: int = 2, timeout: int = 600):
+    path = write_config(root, name)
     env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true"}
     env.pop("MLFLOW_TRACKING_URI", None)
     return subprocess.run(
@@ -129,7 +134,8 @@ def test_unreachable_tracking_server_fails_before_training(data, tmp_path):
     }
     script = Path(__file__).parents[2] / "pipelines" / "train.py"
     out = subprocess.run(
-        [sys.executable, str(script), "--config", str(data / "ddp.yaml"), f"out_dir={tmp_path}"],
+        [sys.executable, str(script), "--config", str(write_config(data, "unreachable")),
+         f"out_dir={tmp_path}"],
         capture_output=True, text=True, timeout=300, env=env,
     )  # fmt: skip
     assert out.returncode == 2, out.stderr[-2000:]
@@ -139,7 +145,7 @@ def test_unreachable_tracking_server_fails_before_training(data, tmp_path):
 
 def test_models_list_and_promote(data):
     if not (data / "ddp" / "checkpoints" / "last.pt").exists():
-        pytest.skip("needs the DDP run above")
+        assert train(data, "ddp", "steps=4", nproc=1).returncode == 0
     env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{data / 'mlruns.db'}"}
 
     def models(*args):
@@ -153,3 +159,55 @@ def test_models_list_and_promote(data):
     assert int(client(data).get_model_version_by_alias("ddp", "champion").version) == 1
     missing = models("promote", "ddp", "7")
     assert missing.returncode == 2 and "no version 7" in missing.stderr and "[1]" in missing.stderr
+
+
+@pytest.fixture
+def mlflow_server(tmp_path):
+    """A real `mlflow server` bound to 127.0.0.1 on a free port, stopped after the test."""
+    import socket
+    import time
+    import urllib.request
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1", "--port", str(port),
+         "--backend-store-uri", f"sqlite:///{tmp_path / 'server.db'}",
+         "--artifacts-destination", str(tmp_path / "artifacts"), "--workers", "1"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        env={**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true"},
+    )  # fmt: skip
+    url = f"http://127.0.0.1:{port}"
+    try:
+        for _ in range(120):
+            try:
+                with urllib.request.urlopen(f"{url}/health", timeout=1) as r:
+                    if r.status == 200:
+                        break
+            except OSError:
+                time.sleep(0.5)
+        else:
+            raise RuntimeError("mlflow server did not start")
+        yield url
+    finally:
+        proc.terminate()
+        proc.wait(timeout=30)
+
+
+def test_training_against_a_tracking_server(data, mlflow_server, monkeypatch):
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", mlflow_server)
+    path = write_config(data, "served", steps=6, val_every=0, checkpoint_every=3)
+    out = subprocess.run(
+        [sys.executable, "-m", "rocnet.cli", "train", "--config", str(path)],
+        capture_output=True, text=True, timeout=600,
+        env={**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true"},
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    mlflow.set_tracking_uri(mlflow_server)
+    c = mlflow.MlflowClient()
+    version = c.get_model_version_by_alias("served", "candidate")
+    assert len(c.get_metric_history(version.run_id, "loss")) == 6
+    model = mlflow.pyfunc.load_model("models:/served@candidate")
+    pair = make_pair(make_shape(4, 0).points, "clean", np.random.default_rng(5))
+    assert model.predict({"src": pair.src, "tgt": pair.tgt})["transform"].shape == (4, 4)

@@ -1,0 +1,43 @@
+# KubeRay RayJob: regenerate the training shards on a fresh Ray cluster, then tear it down.
+apiVersion: ray.io/v1
+kind: RayJob
+metadata:
+  name: rocnet-datagen
+spec:
+  entrypoint: >-
+    rocnet datagen --source modelnet_h5 /data/modelnet40_ply_hdf5_2048
+    --out /data/shards/train protocols.partial_noise=1 pairs_per_shape=8
+  shutdownAfterJobFinishes: true
+  ttlSecondsAfterFinished: 600
+  runtimeEnvYAML: |
+    env_vars:
+      RAY_USAGE_STATS_ENABLED: "0"
+  rayClusterSpec:
+    rayVersion: "2.61.0"
+    headGroupSpec:
+      rayStartParams: {dashboard-host: "127.0.0.1", num-cpus: "0"}
+      template:
+        spec:
+          containers:
+            - name: ray-head
+              image: registry.example.com/rocnet:latest
+              env:
+                - name: RAY_AUTH_TOKEN
+                  valueFrom: {secretKeyRef: {name: ray-auth-token, key: token}}
+    workerGroupSpecs:
+      - groupName: cpu
+        replicas: 8
+        rayStartParams: {}
+        template:
+          spec:
+            containers:
+              - name: ray-worker
+                image: registry.example.com/rocnet:latest
+                env:
+                  - name: RAY_AUTH_TOKEN
+                    valueFrom: {secretKeyRef: {name: ray-auth-token, key: token}}
+                volumeMounts:
+                  - {name: data, mountPath: /data}
+            volumes:
+              - name: data
+                persistentVolumeClaim: {claimName: rocnet-data}
