@@ -27,11 +27,12 @@ import numpy as np
 import torch
 import torch.distributed as dist
 
-from rocnet.config import ModelConfig, config_hash, config_to_dict, load_config
+from rocnet.config import ModelConfig, PoseConfig, config_hash, config_to_dict, load_config
 from rocnet.data import ReadStats, reader, take
 from rocnet.matching import gap_loss, mutual_max
-from rocnet.metrics import matching_metrics
+from rocnet.metrics import matching_metrics, registration_metrics
 from rocnet.model import RoCNet, load_checkpoint, save_checkpoint
+from rocnet.ransac import ransac_pose
 
 
 @dataclass(frozen=True)
@@ -104,22 +105,37 @@ def param_checksum(model: torch.nn.Module) -> str:
 
 @torch.no_grad()
 def validate(model: RoCNet, urls: list[str], cfg: TrainConfig, device) -> dict[str, float]:
-    """Table 5's matching metrics and the mean gap loss on the first ``val_batches`` batches."""
+    """On the first ``val_batches`` pairs of the fixed validation shards: the gap loss, Table 5's
+    matching metrics, and the registration metrics of mutual max + top K_c + RANSAC."""
+    pose_cfg = PoseConfig()
     model.eval()
-    preds, truths, losses = [], [], []
+    preds, truths, losses, estimates, poses = [], [], [], [], []
     for batch in take_upto(reader(urls, batch_size=1, normalize=True), cfg.val_batches):
         out = model(**inputs(batch, device))
         losses.append(gap_loss(out["log_assignment"], batch["gt"].to(device)).item())
-        match, _ = mutual_max(out["log_assignment"])
+        match, score = mutual_max(out["log_assignment"])
+        match, score = match[0].cpu().numpy(), score[0].float().cpu().numpy()
         gt = batch["gt"][0, :-1].argmax(-1).numpy()
         gt[gt == batch["gt"].shape[-1] - 1] = -1
-        preds.append(match[0].cpu().numpy())
+        preds.append(match)
         truths.append(gt)
+        rows = np.flatnonzero(match >= 0)
+        rows = rows[np.argsort(-score[rows], kind="stable")][: pose_cfg.top_k]
+        src, tgt = batch["src"][0].numpy(), batch["tgt"][0].numpy()
+        est = ransac_pose(src[rows], tgt[match[rows]], pose_cfg.ransac_iters,
+                          pose_cfg.inlier_threshold, pose_cfg.seed)  # fmt: skip
+        estimates.append(est.transform)  # identity when it failed: counted, not dropped
+        poses.append(batch["pose"][0].numpy())
     model.train()
     if not preds:
         return {}
     m = matching_metrics(np.concatenate(preds), np.concatenate(truths))
-    return {f"val_{k}": v for k, v in m.items()} | {"val_loss": float(np.mean(losses))}
+    r = registration_metrics(np.stack(estimates), np.stack(poses))
+    return (
+        {f"val_{k}": v for k, v in m.items()}
+        | {f"val_{k}": v for k, v in r.items()}
+        | {"val_loss": float(np.mean(losses))}
+    )
 
 
 def take_upto(it, n: int):
@@ -296,7 +312,7 @@ def main(argv: list[str] | None = None) -> int:
 
         (out / "config.yaml").write_text(yaml.safe_dump(config_to_dict(cfg), sort_keys=False))
         tracker.mlflow.log_artifact(str(out / "config.yaml"))
-        if cfg.val_shards is None and manifest is not None:
+        if manifest is not None:
             tracker.mlflow.log_dict(manifest, "manifest.json")
         tracker.mlflow.log_artifact(str(ckpt_path), "checkpoints")
         if cfg.register:
