@@ -62,6 +62,7 @@ bench: setup
 	$(BIN)/python benchmarks/inference.py
 	$(BIN)/python benchmarks/ransac.py
 	$(BIN)/python benchmarks/datagen_throughput.py
+	$(BIN)/python benchmarks/training.py
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .ruff_cache
