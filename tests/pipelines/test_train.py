@@ -163,38 +163,88 @@ def test_models_list_and_promote(data):
     assert missing.returncode == 2 and "no version 7" in missing.stderr and "[1]" in missing.stderr
 
 
-@pytest.fixture
-def mlflow_server(tmp_path):
-    """A real `mlflow server` bound to 127.0.0.1 on a free port, stopped after the test."""
-    import socket
-    import time
-    import urllib.request
+class Server:
+    """A real `mlflow server` on 127.0.0.1 that a test can stop and start again."""
 
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1", "--port", str(port),
-         "--backend-store-uri", f"sqlite:///{tmp_path / 'server.db'}",
-         "--artifacts-destination", str(tmp_path / "artifacts"), "--workers", "1"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        env={**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true"},
-    )  # fmt: skip
-    url = f"http://127.0.0.1:{port}"
-    try:
-        for _ in range(120):
+    def __init__(self, root: Path):
+        import socket
+
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            self.port = s.getsockname()[1]
+        self.root, self.proc = root, None
+        self.url = f"http://127.0.0.1:{self.port}"
+
+    def start(self) -> None:
+        import time
+        import urllib.request
+
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1",
+             "--port", str(self.port),
+             "--backend-store-uri", f"sqlite:///{self.root / 'server.db'}",
+             "--artifacts-destination", str(self.root / "artifacts"), "--workers", "1"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            env={**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true"},
+        )  # fmt: skip
+        for _ in range(240):
             try:
-                with urllib.request.urlopen(f"{url}/health", timeout=1) as r:
+                with urllib.request.urlopen(f"{self.url}/health", timeout=1) as r:
                     if r.status == 200:
-                        break
+                        return
             except OSError:
-                time.sleep(0.5)
-        else:
-            raise RuntimeError("mlflow server did not start")
-        yield url
-    finally:
-        proc.terminate()
-        proc.wait(timeout=30)
+                time.sleep(0.25)
+        raise RuntimeError("mlflow server did not start")
+
+    def stop(self) -> None:
+        if self.proc is not None:
+            self.proc.terminate()
+            self.proc.wait(timeout=30)
+            self.proc = None
+
+
+@pytest.fixture
+def server(tmp_path):
+    srv = Server(tmp_path)
+    srv.start()
+    yield srv
+    srv.stop()
+
+
+@pytest.fixture
+def mlflow_server(server):
+    return server.url
+
+
+def test_losing_the_tracking_server_mid_run_loses_no_metric(data, server, monkeypatch):
+    import time
+
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", server.url)
+    path = write_config(data, "outage", steps=30, log_every=2, val_every=0, checkpoint_every=0)
+    env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true",
+           "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "0", "MLFLOW_HTTP_REQUEST_TIMEOUT": "2"}  # fmt: skip
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rocnet.cli", "train", "--config", str(path)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+    )  # fmt: skip
+    mlflow.set_tracking_uri(server.url)
+    c = mlflow.MlflowClient()
+    deadline = time.time() + 300
+    while time.time() < deadline:  # wait until training has logged something
+        runs = c.search_runs([e.experiment_id for e in c.search_experiments()])
+        if runs and c.get_metric_history(runs[0].info.run_id, "loss"):
+            break
+        time.sleep(0.5)
+    run_id = runs[0].info.run_id
+    server.stop()
+    time.sleep(8)  # training goes on while the server is down
+    assert proc.poll() is None
+    server.start()
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err[-3000:]
+    assert "MLflow unavailable" in err  # it noticed the outage
+    steps = sorted(m.step for m in c.get_metric_history(run_id, "loss"))
+    assert steps == list(range(30))  # every step arrived, once
 
 
 def test_training_against_a_tracking_server(data, mlflow_server, monkeypatch):
