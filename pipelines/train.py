@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import itertools
 import json
 import math
 import os
@@ -33,6 +34,7 @@ from rocnet.matching import gap_loss, mutual_max
 from rocnet.metrics import matching_metrics, registration_metrics
 from rocnet.model import RoCNet, load_checkpoint, save_checkpoint
 from rocnet.ransac import ransac_pose
+from rocnet.registration import top_matches
 
 
 @dataclass(frozen=True)
@@ -110,7 +112,7 @@ def validate(model: RoCNet, urls: list[str], cfg: TrainConfig, device) -> dict[s
     pose_cfg = PoseConfig()
     model.eval()
     preds, truths, losses, estimates, poses = [], [], [], [], []
-    for batch in take_upto(reader(urls, batch_size=1, normalize=True), cfg.val_batches):
+    for batch in itertools.islice(reader(urls, batch_size=1, normalize=True), cfg.val_batches):
         out = model(**inputs(batch, device))
         losses.append(gap_loss(out["log_assignment"], batch["gt"].to(device)).item())
         match, score = mutual_max(out["log_assignment"])
@@ -119,10 +121,9 @@ def validate(model: RoCNet, urls: list[str], cfg: TrainConfig, device) -> dict[s
         gt[gt == batch["gt"].shape[-1] - 1] = -1
         preds.append(match)
         truths.append(gt)
-        rows = np.flatnonzero(match >= 0)
-        rows = rows[np.argsort(-score[rows], kind="stable")][: pose_cfg.top_k]
+        rows, cols = top_matches(match, score, pose_cfg.top_k)
         src, tgt = batch["src"][0].numpy(), batch["tgt"][0].numpy()
-        est = ransac_pose(src[rows], tgt[match[rows]], pose_cfg.ransac_iters,
+        est = ransac_pose(src[rows], tgt[cols], pose_cfg.ransac_iters,
                           pose_cfg.inlier_threshold, pose_cfg.seed)  # fmt: skip
         estimates.append(est.transform)  # identity when it failed: counted, not dropped
         poses.append(batch["pose"][0].numpy())
@@ -136,13 +137,6 @@ def validate(model: RoCNet, urls: list[str], cfg: TrainConfig, device) -> dict[s
         | {f"val_{k}": v for k, v in r.items()}
         | {"val_loss": float(np.mean(losses))}
     )
-
-
-def take_upto(it, n: int):
-    for i, x in enumerate(it):
-        if i >= n:
-            break
-        yield x
 
 
 class Tracker:

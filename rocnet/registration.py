@@ -113,6 +113,14 @@ def prepare(src: np.ndarray, tgt: np.ndarray, cfg: ModelConfig, normalize: bool 
     )
 
 
+def top_matches(match: np.ndarray, score: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The K_c best mutual matches: match (N,) tgt index or -1, score (N,) -> src rows, tgt rows,
+    best score first."""
+    rows = np.flatnonzero(match >= 0)
+    rows = rows[np.argsort(-score[rows], kind="stable")][:k]
+    return rows, match[rows]
+
+
 def _icp(src: np.ndarray, tgt: np.ndarray, tgt_normals: np.ndarray, init: np.ndarray, pose):
     import open3d as o3d
 
@@ -179,9 +187,7 @@ def register(
         out = model(**prep.tensors(like=next(model.parameters())))
         match, score = mutual_max(out["log_assignment"])
     match, score = match[0].cpu().numpy(), score[0].float().cpu().numpy()
-    rows = np.flatnonzero(match >= 0)
-    rows = rows[np.argsort(-score[rows], kind="stable")][: pose.top_k]
-    cols = match[rows]
+    rows, cols = top_matches(match, score, pose.top_k)
     timings["network"] = time.perf_counter() - t
 
     # 3. Pose from the matches (normalised frames), then optional ICP.

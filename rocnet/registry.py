@@ -80,19 +80,13 @@ def promote(name: str, version: int, alias: str = "champion") -> None:
     errors that list what exists."""
     import mlflow
 
-    known = list_versions_safe(name)
+    try:
+        known = list_versions(name)
+    except mlflow.exceptions.MlflowException:
+        known = []
     if not known:
         raise ValueError(f"model {name!r} is not registered")
     if version not in [r["version"] for r in known]:
         raise ValueError(f"model {name!r} has no version {version}; versions: "
                          f"{[r['version'] for r in known]}")  # fmt: skip
     mlflow.MlflowClient().set_registered_model_alias(name, alias, version)
-
-
-def list_versions_safe(name: str) -> list[dict]:
-    import mlflow
-
-    try:
-        return list_versions(name)
-    except mlflow.exceptions.MlflowException:
-        return []
