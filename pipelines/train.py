@@ -28,13 +28,20 @@ import numpy as np
 import torch
 import torch.distributed as dist
 
-from rocnet.config import ModelConfig, PoseConfig, config_hash, config_to_dict, load_config
+from rocnet.config import (
+    ModelConfig,
+    PoseConfig,
+    config_hash,
+    config_to_dict,
+    from_dict,
+    load_config,
+)
 from rocnet.data import ReadStats, reader, take
 from rocnet.matching import gap_loss, mutual_max
 from rocnet.metrics import matching_metrics, registration_metrics
 from rocnet.model import RoCNet, load_checkpoint, save_checkpoint
 from rocnet.ransac import ransac_pose
-from rocnet.registration import top_matches
+from rocnet.registration import select_matches
 
 
 @dataclass(frozen=True)
@@ -64,10 +71,27 @@ class TrainConfig:
 
 
 def shard_urls(spec: str) -> tuple[list[str], dict | None]:
-    """A folder -> its shards (and manifest); a text file -> one URL per line."""
+    """A folder -> its shards (and manifest); a text file -> one URL per line; several folders
+    separated by commas -> all their shards, with one manifest summing theirs."""
+    if "," in spec:
+        parts = [shard_urls(s.strip()) for s in spec.split(",") if s.strip()]
+        urls = [u for part, _ in parts for u in part]
+        manifests = [m for _, m in parts]
+        if any(m is None for m in manifests):
+            return urls, None
+        merged = {
+            "num_samples": sum(m["num_samples"] for m in manifests),
+            "config_hash": hashlib.sha256(
+                "+".join(m["config_hash"] for m in manifests).encode()
+            ).hexdigest()[:16],
+            "parts": manifests,
+        }
+        return urls, merged
     path = Path(spec)
     if path.is_dir():
         urls = sorted(str(p) for p in path.glob("shard-*.tar"))
+        if not urls:
+            raise ValueError(f"shards {spec!r}: the folder holds no shard-*.tar")
         manifest = path / "manifest.json"
         return urls, json.loads(manifest.read_text()) if manifest.is_file() else None
     if path.is_file():
@@ -115,13 +139,12 @@ def validate(model: RoCNet, urls: list[str], cfg: TrainConfig, device) -> dict[s
     for batch in itertools.islice(reader(urls, batch_size=1, normalize=True), cfg.val_batches):
         out = model(**inputs(batch, device))
         losses.append(gap_loss(out["log_assignment"], batch["gt"].to(device)).item())
-        match, score = mutual_max(out["log_assignment"])
-        match, score = match[0].cpu().numpy(), score[0].float().cpu().numpy()
+        match = mutual_max(out["log_assignment"])[0][0].cpu().numpy()
         gt = batch["gt"][0, :-1].argmax(-1).numpy()
         gt[gt == batch["gt"].shape[-1] - 1] = -1
         preds.append(match)
         truths.append(gt)
-        rows, cols = top_matches(match, score, pose_cfg.top_k)
+        rows, cols, _ = select_matches(out["log_assignment"], pose_cfg.top_k)
         src, tgt = batch["src"][0].numpy(), batch["tgt"][0].numpy()
         est = ransac_pose(src[rows], tgt[cols], pose_cfg.ransac_iters,
                           pose_cfg.inlier_threshold, pose_cfg.seed)  # fmt: skip
@@ -169,15 +192,16 @@ class Tracker:
         return self.run.info.run_id
 
     def log(self, metrics: dict[str, float], step: int) -> None:
-        self.pending.append((step, metrics))
+        # Stamped now, not when sent: a batch resent after a lost reply is then identical to
+        # the one the server stored, and MLflow drops identical metrics (no duplicate steps).
+        self.pending.append((step, int(time.time() * 1000), metrics))
 
     def flush(self) -> bool:
         from mlflow.entities import Metric
 
         if not self.pending:
             return True
-        now = int(time.time() * 1000)
-        batch = [Metric(k, float(v), now, s) for s, m in self.pending for k, v in m.items()]
+        batch = [Metric(k, float(v), t, s) for s, t, m in self.pending for k, v in m.items()]
         try:
             for i in range(0, len(batch), 900):
                 self.mlflow.MlflowClient().log_batch(self.run_id, metrics=batch[i : i + 900])
@@ -189,18 +213,15 @@ class Tracker:
         return True
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="pipelines/train.py")
-    ap.add_argument("--config")
-    ap.add_argument("--resume", action="store_true")
-    args, extra = ap.parse_known_args(argv)
-    cfg = load_config(TrainConfig, args.config, extra)
-
+def train(cfg: TrainConfig, resume: bool = False) -> int:
+    """The training loop of one rank. Under torchrun (``RANK`` set) it joins the ``env://``
+    process group; under Ray Train the group already exists and is used as it is."""
     # -- process group -------------------------------------------------------------------------
-    distributed = "RANK" in os.environ
     cuda = torch.cuda.is_available()
-    if distributed:
+    owns_group = "RANK" in os.environ and not dist.is_initialized()
+    if owns_group:
         dist.init_process_group(backend="nccl" if cuda else "gloo", init_method="env://")
+    distributed = dist.is_initialized()
     rank = dist.get_rank() if distributed else 0
     world = dist.get_world_size() if distributed else 1
     local = int(os.environ.get("LOCAL_RANK", 0))
@@ -218,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
     model = RoCNet(cfg.model).to(device).train()
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     start, run_id, pending = 0, None, None
-    if args.resume and ckpt_path.is_file():
+    if resume and ckpt_path.is_file():
         payload = load_checkpoint(ckpt_path, map_location=device)
         model.load_state_dict(payload["model"])
         opt.load_state_dict(payload["optimizer"])
@@ -318,8 +339,57 @@ def main(argv: list[str] | None = None) -> int:
         tracker.mlflow.end_run()
     if distributed:
         dist.barrier()
+    if owns_group:
         dist.destroy_process_group()
     return 0
+
+
+def ray_train_loop(config: dict) -> None:
+    """Ray Train's ``train_loop_per_worker``: the same loop, on the group Ray Train set up."""
+    import ray.train
+
+    os.environ["LOCAL_RANK"] = str(ray.train.get_context().get_local_rank())
+    train(from_dict(TrainConfig, config["train_config"]), config["resume"])
+
+
+def train_on_ray(cfg_path: str | None, overrides: list[str], resume: bool, workers: int,
+                 use_gpu: bool) -> int:  # fmt: skip
+    """Run ``ray_train_loop`` on ``workers`` Ray Train workers (``RAY_ADDRESS``, else a local
+    Ray). The config is resolved here first, so a bad key fails before any worker starts."""
+    import ray
+    from ray.train import RunConfig, ScalingConfig
+    from ray.train.torch import TorchTrainer
+
+    cfg = load_config(TrainConfig, cfg_path, overrides)
+    shard_urls(cfg.train_shards)  # fail early on a missing shard folder
+    if not ray.is_initialized():
+        address = os.environ.get("RAY_ADDRESS")
+        ray.init(address=address or None, include_dashboard=False, log_to_driver=True)
+    from pipelines import train as module  # by reference, not by value from __main__
+
+    out = Path(cfg.out_dir).resolve()
+    trainer = TorchTrainer(
+        module.ray_train_loop,
+        train_loop_config={"train_config": config_to_dict(cfg), "resume": resume},
+        scaling_config=ScalingConfig(num_workers=workers, use_gpu=use_gpu),
+        run_config=RunConfig(name="rocnet-train", storage_path=str(out / "ray")),
+    )
+    result = trainer.fit()  # raises when a worker fails
+    if getattr(result, "error", None) is not None:
+        raise RuntimeError(f"Ray Train failed: {result.error}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="pipelines/train.py")
+    ap.add_argument("--config")
+    ap.add_argument("--resume", action="store_true")
+    ap.add_argument("--ray", type=int, metavar="WORKERS", help="run on Ray Train with N workers")
+    ap.add_argument("--gpu", action="store_true", help="with --ray: one GPU per worker")
+    args, extra = ap.parse_known_args(argv)
+    if args.ray:
+        return train_on_ray(args.config, extra, args.resume, args.ray, args.gpu)
+    return train(load_config(TrainConfig, args.config, extra), args.resume)
 
 
 def _flatten(d: dict, prefix: str = "") -> dict:

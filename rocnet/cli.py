@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 
 import numpy as np
 
@@ -28,7 +29,16 @@ def cmd_register(args: argparse.Namespace) -> int:
         raise ValueError("--model: no model given (a checkpoint written by training or the demo)")
     pose = load_config(PoseConfig, args.config, args.override)
     src, tgt = read_points(args.src), read_points(args.tgt)
-    result = register(src, tgt, args.model, pose=pose, names=(args.src, args.tgt))
+    with tempfile.TemporaryDirectory(prefix="rocnet-model-") as cache:
+        model = args.model
+        if model.startswith("models:/"):  # a registry version: MLFLOW_TRACKING_URI, else sqlite
+            from rocnet.registry import resolve
+
+            _mlflow_env()
+            ref = resolve(model, cache)
+            print(f"# model {model} -> {ref.label}", file=sys.stderr)
+            model = ref.checkpoint
+        result = register(src, tgt, model, pose=pose, names=(args.src, args.tgt))
     if args.out:
         write_points(args.out, apply_transform(src, result.transform))
     if args.json:
@@ -49,8 +59,12 @@ def cmd_train(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     script = Path(__file__).resolve().parents[1] / "pipelines" / "train.py"
-    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone",
-           f"--nproc-per-node={args.nproc}", str(script)]  # fmt: skip
+    if args.ray:  # Ray Train's TorchTrainer runs the same loop function on Ray workers
+        cmd = [sys.executable, str(script), "--ray", str(args.nproc)]
+        cmd += ["--gpu"] if args.gpu else []
+    else:
+        cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone",
+               f"--nproc-per-node={args.nproc}", str(script)]  # fmt: skip
     if args.config:
         cmd += ["--config", args.config]
     if args.resume:
@@ -97,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("src")
     p.add_argument("tgt")
-    p.add_argument("--model", help="checkpoint path (.pt)")
+    p.add_argument("--model", help="checkpoint path (.pt), models:/NAME@ALIAS or models:/NAME/N")
     p.add_argument("--out", help="write SRC, transformed into TGT's frame, to this file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--config", help="YAML with pose-estimation settings (PoseConfig fields)")
@@ -122,9 +136,39 @@ def build_parser() -> argparse.ArgumentParser:
         "key=value words override TrainConfig fields, e.g. steps=1000 model.dim=64.",
     )
     p.add_argument("--config", default=None, help="YAML with TrainConfig fields")
-    p.add_argument("--nproc", type=int, default=1, help="processes on this node")
+    p.add_argument("--nproc", type=int, default=1, help="processes (torchrun) or Ray workers")
+    p.add_argument(
+        "--ray", action="store_true",
+        help="run on Ray Train (TorchTrainer) instead of torchrun: RAY_ADDRESS, else a local Ray",
+    )  # fmt: skip
+    p.add_argument("--gpu", action="store_true", help="with --ray: one GPU per Ray worker")
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
     p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser(
+        "evaluate",
+        help="score a model against ICP / FPFH baselines on Ray workers; report + MLflow run",
+        description="Evaluates --model (models:/NAME@ALIAS, models:/NAME/VERSION or a "
+        "checkpoint) and the chosen methods on the same pairs, on Ray actors (RAY_ADDRESS, "
+        "else a local Ray). Trailing key=value words override EvalConfig fields, e.g. pairs=64.",
+    )
+    p.add_argument("--config", default=None, help="YAML with EvalConfig fields")
+    p.add_argument("--model", help="models:/NAME@ALIAS, models:/NAME/VERSION or a checkpoint")
+    p.add_argument("--data", help="shard folder(s) or URL list, or protocols (comma-separated)")
+    p.add_argument("--source", nargs="+", metavar="KIND [PATH]", help="source of generated pairs")
+    p.add_argument(
+        "--methods",
+        nargs="+",
+        help="rocnet rocnet_svd rocnet_icp icp fpfh_ransac "
+        "fpfh_ransac_icp fpfh_fgr oracle (default: rocnet + the Open3D methods)",
+    )
+    p.add_argument("--out", help="report folder (default runs/evaluate)")
+    p.add_argument(
+        "--promote",
+        action="store_true",
+        help="move @champion to the model when it wins on promote_metric",
+    )
+    p.set_defaults(func=lambda a: __import__("pipelines.evaluate").evaluate.main(a))
 
     p = sub.add_parser("models", help="list registered models, move aliases (MLflow)")
     msub = p.add_subparsers(dest="models_command", required=True, metavar="ACTION")

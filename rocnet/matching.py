@@ -84,15 +84,19 @@ def gap_loss(log_assignment: torch.Tensor, gt: torch.Tensor, alpha: float = 0.5)
     return (total / (gap_rows.shape[-1] + gap_cols.shape[-1])).mean()
 
 
-def mutual_max(log_assignment: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """A = A1 * A2: i and j are matched when each is the other's best, dustbins included.
+def mutual_max(
+    log_assignment: torch.Tensor, dustbins: bool = True
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """A = A1 * A2: i and j are matched when each is the other's best, dustbins included
+    (the paper's rule); with ``dustbins=False`` the best is taken among real points only.
 
     log_assignment: (B, N+1, M+1) -> match (B, N) index into tgt or -1, and its probability
     (B, N), zero where unmatched.
     """
     real = log_assignment[:, :-1, :-1]
-    best_col = log_assignment[:, :-1, :].argmax(-1)  # (B, N) over M+1 columns
-    best_row = log_assignment[:, :, :-1].argmax(-2)  # (B, M) over N+1 rows
+    scores = log_assignment if dustbins else real
+    best_col = scores[:, :-1, :].argmax(-1) if dustbins else real.argmax(-1)  # (B, N)
+    best_row = scores[:, :, :-1].argmax(-2) if dustbins else real.argmax(-2)  # (B, M)
     n, m = real.shape[1:]
     src = torch.arange(n, device=real.device)[None].expand_as(best_col)
     is_real = best_col < m

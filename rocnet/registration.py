@@ -121,7 +121,28 @@ def top_matches(match: np.ndarray, score: np.ndarray, k: int) -> tuple[np.ndarra
     return rows, match[rows]
 
 
-def _icp(src: np.ndarray, tgt: np.ndarray, tgt_normals: np.ndarray, init: np.ndarray, pose):
+def select_matches(
+    log_assignment: torch.Tensor, k: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The matches that enter pose estimation, from one (1, N+1, M+1) assignment: the paper's
+    mutual max (dustbins included), best K_c first. When the dustbins leave fewer than K_c
+    (low overlap, real scans: the network may send nearly every point to a dustbin), the free
+    slots go to mutual best matches among real points, by probability, after the paper's.
+    -> src rows, tgt rows, probabilities."""
+    match, score = mutual_max(log_assignment)
+    match, score = match[0].cpu().numpy(), score[0].float().cpu().numpy()
+    rows, cols = top_matches(match, score, k)
+    if len(rows) < k:
+        extra, extra_score = mutual_max(log_assignment, dustbins=False)
+        extra, extra_score = extra[0].cpu().numpy(), extra_score[0].float().cpu().numpy()
+        extra[rows] = -1  # already taken
+        more_rows, more_cols = top_matches(extra, extra_score, k - len(rows))
+        score = np.where(match >= 0, score, extra_score)
+        rows, cols = np.concatenate([rows, more_rows]), np.concatenate([cols, more_cols])
+    return rows, cols, score[rows]
+
+
+def icp_refine(src: np.ndarray, tgt: np.ndarray, tgt_normals: np.ndarray, init: np.ndarray, pose):
     import open3d as o3d
 
     a = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(src))
@@ -185,9 +206,7 @@ def register(
     t = time.perf_counter()
     with torch.inference_mode():
         out = model(**prep.tensors(like=next(model.parameters())))
-        match, score = mutual_max(out["log_assignment"])
-    match, score = match[0].cpu().numpy(), score[0].float().cpu().numpy()
-    rows, cols = top_matches(match, score, pose.top_k)
+        rows, cols, scores = select_matches(out["log_assignment"], pose.top_k)
     timings["network"] = time.perf_counter() - t
 
     # 3. Pose from the matches (normalised frames), then optional ICP.
@@ -200,7 +219,7 @@ def register(
     transform = est.transform
     if est.success and pose.icp:
         t = time.perf_counter()
-        transform = _icp(xs, xt, prep.tgt_normals, transform, pose)
+        transform = icp_refine(xs, xt, prep.tgt_normals, transform, pose)
         timings["icp"] = time.perf_counter() - t
 
     # 4. Back to the input frames: T = N_tgt^-1 T' N_src (the scales cancel).
@@ -214,7 +233,7 @@ def register(
         reason=est.reason,
         src_indices=idx_s[rows],
         tgt_indices=idx_t[cols],
-        scores=score[rows],
+        scores=scores,
         inliers=est.inliers,
         timings=timings,
         scale=prep.scale,

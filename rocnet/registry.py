@@ -8,6 +8,11 @@ versions and moving aliases. MLflow is imported only when used.
 
 from __future__ import annotations
 
+import hashlib
+import os
+import re
+import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -90,3 +95,81 @@ def promote(name: str, version: int, alias: str = "champion") -> None:
         raise ValueError(f"model {name!r} has no version {version}; versions: "
                          f"{[r['version'] for r in known]}")  # fmt: skip
     mlflow.MlflowClient().set_registered_model_alias(name, alias, version)
+
+
+@dataclass(frozen=True)
+class ModelRef:
+    """A model resolved to one concrete thing: a registry version or a checkpoint file."""
+
+    uri: str  # as the user gave it
+    checkpoint: str  # local path of the checkpoint
+    name: str | None = None  # registry name and version; None for a plain checkpoint
+    version: int | None = None
+
+    @property
+    def label(self) -> str:
+        return f"{self.name} v{self.version}" if self.name else Path(self.checkpoint).name
+
+
+_MODEL_URI = re.compile(r"^models:/(?P<name>[^/@]+)(?:@(?P<alias>[^/]+)|/(?P<version>\d+))$")
+
+
+def resolve_version(uri: str) -> tuple[str, int]:
+    """``models:/NAME@ALIAS`` or ``models:/NAME/VERSION`` -> (name, version). An unknown name,
+    alias or version is a ValueError that lists what exists."""
+    import mlflow
+
+    m = _MODEL_URI.match(uri)
+    if not m:
+        raise ValueError(f"--model {uri!r}: expected models:/NAME@ALIAS, models:/NAME/VERSION "
+                         "or a checkpoint path")  # fmt: skip
+    name = m["name"]
+    client = mlflow.MlflowClient()
+    try:
+        registered = client.get_registered_model(name)
+    except mlflow.exceptions.MlflowException:
+        known = sorted(r.name for r in client.search_registered_models())
+        raise ValueError(f"--model {uri}: no registered model {name!r}; "
+                         f"registered: {known or 'none'}") from None  # fmt: skip
+    if m["alias"]:
+        aliases = dict(registered.aliases)
+        if m["alias"] not in aliases:
+            listed = ", ".join(f"@{a} -> v{v}" for a, v in sorted(aliases.items())) or "none"
+            raise ValueError(f"--model {uri}: {name!r} has no alias @{m['alias']}; "
+                             f"aliases: {listed}")  # fmt: skip
+        return name, int(aliases[m["alias"]])
+    versions = sorted(int(v.version) for v in client.search_model_versions(f"name='{name}'"))
+    if int(m["version"]) not in versions:
+        raise ValueError(f"--model {uri}: {name!r} has no version {m['version']}; "
+                         f"versions: {versions}")  # fmt: skip
+    return name, int(m["version"])
+
+
+def resolve(uri: str | Path, cache: str | Path | None = None) -> ModelRef:
+    """A model URI or a checkpoint path -> a ModelRef with a local checkpoint. Registry
+    versions are downloaded once into ``cache`` (default: a temporary folder)."""
+    import tempfile
+
+    text = str(uri)
+    if not text.startswith("models:/"):
+        if not Path(text).is_file():
+            raise ValueError(f"--model {text}: no such checkpoint file (or use models:/NAME@ALIAS)")
+        return ModelRef(text, str(Path(text).resolve()))
+    import mlflow
+
+    name, version = resolve_version(text)
+    registry = hashlib.sha256(mlflow.get_tracking_uri().encode()).hexdigest()[:8]
+    folder = Path(cache or tempfile.mkdtemp(prefix="rocnet-model-"))
+    dest = folder / f"{registry}-{name}-v{version}"  # versions are immutable: safe to reuse
+    if not dest.is_dir():  # download beside it, then rename: no reader sees half a model
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = tempfile.mkdtemp(dir=folder, prefix=f".{dest.name}.")
+        mlflow.artifacts.download_artifacts(f"models:/{name}/{version}", dst_path=tmp)
+        try:
+            os.replace(tmp, dest)
+        except OSError:  # another process got there first
+            shutil.rmtree(tmp, ignore_errors=True)
+    found = sorted(dest.rglob("*.pt"))
+    if not found:
+        raise ValueError(f"--model {text}: version {version} holds no checkpoint artifact")
+    return ModelRef(text, str(found[0]), name, version)

@@ -263,3 +263,28 @@ def test_training_against_a_tracking_server(data, mlflow_server, monkeypatch):
     model = mlflow.pyfunc.load_model("models:/served@candidate")
     pair = make_pair(make_shape(4, 0).points, "clean", np.random.default_rng(5))
     assert model.predict({"src": pair.src, "tgt": pair.tgt})["transform"].shape == (4, 4)
+
+
+def test_ray_train_runs_the_same_loop_on_two_ray_workers(data):
+    """`rocnet train --ray --nproc 2`: Ray Train's TorchTrainer, a local Ray, the same loop."""
+    out = train(data, "raytrain", "--ray", "steps=6", "val_every=0", timeout=900)
+    assert out.returncode == 0, (out.stdout + out.stderr)[-4000:]
+    folder = data / "raytrain" / "ranks"
+    ranks = [json.loads((folder / f"rank-{r}.json").read_text()) for r in (0, 1)]
+    assert ranks[0]["param_checksum"] == ranks[1]["param_checksum"]  # one DDP group of 2
+    assert ranks[0]["steps"] == ranks[1]["steps"] == 6
+    c = client(data)
+    run = c.get_run(c.get_model_version_by_alias("raytrain", "candidate").run_id)
+    assert run.data.tags["world_size"] == "2"
+    assert len(c.get_metric_history(run.info.run_id, "loss")) == 6
+
+
+def test_training_streams_pipe_urls(data, tmp_path):
+    """Shards given as `pipe:` URLs in a list file (how object stores are read: `pipe:aws s3 cp
+    ... -`, here `pipe:cat`) train as local files do."""
+    urls = tmp_path / "urls.txt"
+    urls.write_text("".join(f"pipe:cat {p}\n" for p in sorted((data / "train").glob("*.tar"))))
+    out = train(data, "piped", f"train_shards={urls}", "steps=4", "val_every=0", nproc=1)
+    assert out.returncode == 0, out.stderr[-3000:]
+    rank = json.loads((data / "piped" / "ranks" / "rank-0.json").read_text())
+    assert rank["steps"] == 4 and rank["bad_samples"] == 0 and rank["bad_shards"] == 0

@@ -4,6 +4,8 @@ import torch
 
 from rocnet import RoCNet, register
 from rocnet.geometry import apply_transform, rotation_angle_deg
+from rocnet.matching import mutual_max
+from rocnet.registration import prepare, select_matches
 from tests.helpers import TINY
 
 
@@ -55,14 +57,31 @@ def test_large_clouds_are_subsampled_and_indices_still_refer_to_the_input(overfi
     assert len(np.unique(result.src_indices)) == len(result.src_indices)
 
 
-def test_no_matches_give_a_failed_result_not_a_crash():
+def test_dustbins_taking_every_point_still_leave_matches_for_ransac():
+    """Every point prefers its dustbin, so the paper's mutual max is empty; the K_c slots are
+    filled with mutual best matches among real points, best first, and RANSAC gets them."""
     model = RoCNet(TINY).eval()
     with torch.no_grad():
-        model.bin_score.fill_(100.0)  # every point prefers its dustbin
+        model.bin_score.fill_(100.0)
     src = np.random.default_rng(1).normal(size=(100, 3))
-    result = register(src, src + 0.1, model)
-    assert not result.success and "too few" in result.reason
-    assert result.num_matches == 0
+    with torch.no_grad():
+        out = model(**prepare(src, src + 0.1, TINY).tensors())
+    match, _ = mutual_max(out["log_assignment"])
+    assert (match < 0).all()  # the paper's rule alone: nothing
+    rows, cols, scores = select_matches(out["log_assignment"], 16)
+    assert len(rows) == 16 and len(set(rows)) == 16 and len(set(cols)) == 16
+    assert np.all(np.diff(scores) <= 0)  # best first
+    result = register(src, src + 0.1, model, top_k=16)
+    assert result.num_matches == 16
+
+
+def test_degenerate_matches_give_a_failed_result_not_a_crash():
+    """Collinear clouds: every RANSAC triplet is degenerate -> a failed result, the identity
+    transform and the reason."""
+    model = RoCNet(TINY).eval()
+    line = np.linspace(0, 1, 100)[:, None] * np.array([[1.0, 2.0, 3.0]])
+    result = register(line, line + 0.1, model)
+    assert not result.success and "collinear" in result.reason
     np.testing.assert_array_equal(result.transform, np.eye(4))
 
 

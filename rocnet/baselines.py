@@ -1,0 +1,141 @@
+"""The classical registration methods users would otherwise pick, through Open3D: ICP, FPFH
+features with RANSAC (optionally refined by ICP) and with Fast Global Registration.
+
+The feature-based methods see the clouds as ``register`` does: centred, and scaled by one factor
+that puts src into the unit sphere (``rocnet.registration.normaliser``), so one set of radii fits
+any input unit; the transform is mapped back to the input frames. Plain ICP is only scaled, not
+centred: it starts from the identity of the input frames, as in the paper's comparison (DCP,
+PRNet); a centroid-initialised ICP would be a different method. The radii are Open3D's tutorial
+recipe (normals 2 voxels, features 5 voxels, inliers 1.5 voxels) for a voxel of 0.05 on
+unit-sphere objects, chosen once and not tuned on any test set.
+
+    classical_register(src, tgt, "fpfh_ransac") -> BaselineResult(transform, success, reason)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rocnet.config import PoseConfig
+from rocnet.geometry import apply_transform, compose, similarity
+
+BASELINES = ("icp", "fpfh_ransac", "fpfh_ransac_icp", "fpfh_fgr")
+
+
+@dataclass(frozen=True)
+class BaselineParams:
+    voxel: float = 0.05  # the unit of the radii below, on unit-sphere objects
+    icp_threshold: float = 0.2  # plain ICP starts from identity, so it needs a wide basin
+    icp_iters: int = 100
+    ransac_iters: int = 100_000  # Open3D's defaults: the strongest setting of the baseline
+    ransac_confidence: float = 0.999
+    seed: int = 0
+
+
+@dataclass
+class BaselineResult:
+    transform: np.ndarray  # (4, 4) src -> tgt, in the input frames
+    success: bool
+    reason: str = ""
+
+
+def _cloud(points: np.ndarray, normal_radius: float | None = None):
+    import open3d as o3d
+
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
+    if normal_radius is not None:
+        pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=normal_radius, max_nn=30))
+    return pcd
+
+
+def fpfh(pcd, radius: float):
+    """FPFH features (33, N) of a cloud with normals."""
+    import open3d as o3d
+
+    return o3d.pipelines.registration.compute_fpfh_feature(
+        pcd, o3d.geometry.KDTreeSearchParamHybrid(radius=radius, max_nn=100)
+    )
+
+
+def icp_point_to_point(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:
+    """Open3D point-to-point ICP from the identity. src (N, 3), tgt (M, 3) -> (4, 4)."""
+    import open3d as o3d
+
+    reg = o3d.pipelines.registration
+    result = reg.registration_icp(
+        _cloud(src), _cloud(tgt), p.icp_threshold, np.eye(4),
+        reg.TransformationEstimationPointToPoint(),
+        reg.ICPConvergenceCriteria(max_iteration=p.icp_iters),
+    )  # fmt: skip
+    return np.asarray(result.transformation)
+
+
+def fpfh_ransac(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:
+    """FPFH + mutual-filtered feature matching + Open3D RANSAC. -> (4, 4)."""
+    import open3d as o3d
+
+    reg = o3d.pipelines.registration
+    o3d.utility.random.seed(p.seed)
+    a, b = _cloud(src, 2 * p.voxel), _cloud(tgt, 2 * p.voxel)
+    dist = 1.5 * p.voxel
+    result = reg.registration_ransac_based_on_feature_matching(
+        a, b, fpfh(a, 5 * p.voxel), fpfh(b, 5 * p.voxel), True, dist,
+        reg.TransformationEstimationPointToPoint(False), 3,
+        [reg.CorrespondenceCheckerBasedOnEdgeLength(0.9),
+         reg.CorrespondenceCheckerBasedOnDistance(dist)],
+        reg.RANSACConvergenceCriteria(p.ransac_iters, p.ransac_confidence),
+    )  # fmt: skip
+    return np.asarray(result.transformation)
+
+
+def fpfh_fgr(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:
+    """FPFH + Fast Global Registration (Zhou et al. 2016). -> (4, 4)."""
+    import open3d as o3d
+
+    reg = o3d.pipelines.registration
+    o3d.utility.random.seed(p.seed)
+    a, b = _cloud(src, 2 * p.voxel), _cloud(tgt, 2 * p.voxel)
+    option = reg.FastGlobalRegistrationOption(maximum_correspondence_distance=1.5 * p.voxel)
+    result = reg.registration_fgr_based_on_feature_matching(
+        a, b, fpfh(a, 5 * p.voxel), fpfh(b, 5 * p.voxel), option
+    )
+    return np.asarray(result.transformation)
+
+
+def classical_register(
+    src: np.ndarray,
+    tgt: np.ndarray,
+    method: str,
+    params: BaselineParams | None = None,
+    pose: PoseConfig | None = None,
+) -> BaselineResult:
+    """Register src (N, 3) onto tgt (M, 3) with one of BASELINES. ``pose`` holds the ICP
+    refinement settings that ``fpfh_ransac_icp`` shares with RoCNet + ICP."""
+    from rocnet.normals import estimate_normals
+    from rocnet.registration import icp_refine, normaliser
+
+    if method not in BASELINES:
+        raise ValueError(f"unknown baseline {method!r}; known: {', '.join(BASELINES)}")
+    p, pose = params or BaselineParams(), pose or PoseConfig()
+    src, tgt = np.asarray(src, np.float64), np.asarray(tgt, np.float64)
+    if len(src) < 3 or len(tgt) < 3:
+        return BaselineResult(np.eye(4), False, "fewer than 3 points")
+    to_src, to_tgt, scale = normaliser(src, tgt)
+    if method == "icp":  # one scale for both, no centring: identity stays the identity
+        to_src = to_tgt = similarity(scale, np.zeros(3))
+    xs, xt = apply_transform(src, to_src), apply_transform(tgt, to_tgt)
+    if method == "icp":
+        t = icp_point_to_point(xs, xt, p)
+    elif method == "fpfh_fgr":
+        t = fpfh_fgr(xs, xt, p)
+    else:
+        t = fpfh_ransac(xs, xt, p)
+        if method == "fpfh_ransac_icp":
+            t = icp_refine(xs, xt, estimate_normals(xt), t, pose)
+    if not np.all(np.isfinite(t)):
+        return BaselineResult(np.eye(4), False, "non-finite transform")
+    if method != "icp" and np.array_equal(t, np.eye(4)):  # Open3D's answer when nothing fits
+        return BaselineResult(np.eye(4), False, "no consensus")
+    return BaselineResult(compose(np.linalg.inv(to_tgt), t, to_src), True)

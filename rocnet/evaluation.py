@@ -1,0 +1,166 @@
+"""Evaluation: one test pair through every method, and the per-method, per-protocol metrics
+(paper, sections "Metrics" and "Ablation study").
+
+    rows = evaluate_pair(pair, ("rocnet", "icp"), models={"rocnet": net})  # one row per method
+    table = aggregate(all_rows)  # {protocol: {method: metrics}}
+
+A failed registration (too few matches, degenerate input, no consensus) is a row with
+``success=False``, its reason, and the identity transform: it enters the error metrics as the
+identity, it is never dropped.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rocnet.baselines import BASELINES, BaselineParams, classical_register
+from rocnet.config import PoseConfig
+from rocnet.metrics import pair_errors, registration_metrics
+
+# RoCNet with RANSAC (the paper), with SVD on all K_c matches (Table 7), refined by ICP; the
+# current champion, evaluated next to a candidate; and the oracle (ground-truth matches into
+# the same RANSAC), which checks the metric path end to end.
+MODEL_METHODS = ("rocnet", "rocnet_svd", "rocnet_icp", "champion")
+METHODS = (*MODEL_METHODS, *BASELINES, "oracle")
+DEFAULT_METHODS = ("rocnet", *BASELINES)
+
+
+@dataclass
+class EvalPair:
+    """One test pair: src (N, 3) and tgt (M, 3), the true src -> tgt pose, the true matches."""
+
+    id: str
+    protocol: str
+    src: np.ndarray
+    tgt: np.ndarray
+    pose: np.ndarray  # (4, 4)
+    corr: np.ndarray  # (K, 2) int (src row, tgt row); may be empty where unknown
+    meta: dict = field(default_factory=dict)
+
+
+def check_methods(methods) -> tuple[str, ...]:
+    methods = tuple(methods)
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown or not methods:
+        raise ValueError(f"--methods: unknown {unknown}; known: {', '.join(METHODS)}")
+    return methods
+
+
+def _gt_match(pair: EvalPair) -> np.ndarray:
+    """(N,) the true tgt row of each src row, -1 where it has none."""
+    gt = np.full(len(pair.src), -1)
+    if len(pair.corr):
+        gt[pair.corr[:, 0]] = pair.corr[:, 1]
+    return gt
+
+
+def _oracle(pair: EvalPair, pose: PoseConfig):
+    """Ground-truth matches (at most K_c) through RANSAC: zero error on exact pairs."""
+    from rocnet.ransac import ransac_pose
+
+    corr = pair.corr[: pose.top_k]
+    if len(corr) < 3:
+        return np.eye(4), False, "fewer than 3 true matches", None
+    est = ransac_pose(pair.src[corr[:, 0]], pair.tgt[corr[:, 1]], pose.ransac_iters,
+                      pose.inlier_threshold, pose.seed)  # fmt: skip
+    return est.transform, est.success, est.reason, None
+
+
+def run_method(pair: EvalPair, method: str, models: dict, pose: PoseConfig,
+               baseline: BaselineParams):  # fmt: skip
+    """-> (transform (4, 4), success, reason, matches (K, 2) or None)."""
+    from rocnet.registration import register
+
+    if method == "oracle":
+        return _oracle(pair, pose)
+    if method in BASELINES:
+        r = classical_register(pair.src, pair.tgt, method, baseline, pose)
+        return r.transform, r.success, r.reason, None
+    model = models["champion" if method == "champion" else "rocnet"]
+    options = {"rocnet_svd": {"estimator": "svd"}, "rocnet_icp": {"icp": True}}.get(method, {})
+    r = register(pair.src, pair.tgt, model, pose=pose, **options)
+    return r.transform, r.success, r.reason, np.stack([r.src_indices, r.tgt_indices], 1)
+
+
+def evaluate_pair(
+    pair: EvalPair,
+    methods,
+    models: dict | None = None,
+    pose: PoseConfig | None = None,
+    baseline: BaselineParams | None = None,
+    keep_matches: bool = False,
+) -> list[dict]:
+    """Every method on one pair -> one row each: errors, success and reason, time, Table 5's
+    matching counts where the method matches points and the truth is known."""
+    pose, baseline, models = pose or PoseConfig(), baseline or BaselineParams(), models or {}
+    rows = []
+    for method in check_methods(methods):
+        t0 = time.perf_counter()
+        try:
+            transform, ok, reason, matches = run_method(pair, method, models, pose, baseline)
+        except ValueError as e:  # degenerate input: counted as a failure, with its reason
+            transform, ok, reason, matches = np.eye(4), False, str(e), None
+        seconds = time.perf_counter() - t0
+        if not ok:
+            transform = np.eye(4)
+        rot, trans = pair_errors(transform[None], pair.pose[None])
+        row = {
+            "pair": pair.id, "protocol": pair.protocol, "method": method, "success": bool(ok),
+            "reason": reason, "rot_err": float(rot[0]), "trans_err": float(trans[0]),
+            "seconds": seconds, "transform": transform.ravel().tolist(),
+            "pose": np.asarray(pair.pose).ravel().tolist(),
+        }  # fmt: skip
+        if matches is not None and len(pair.corr):
+            gt = _gt_match(pair)
+            pred = np.full(len(pair.src), -1)
+            pred[matches[:, 0]] = matches[:, 1]
+            row["match_correct"] = int(((pred == gt) & (pred >= 0)).sum())
+            row["match_predicted"] = int((pred >= 0).sum())
+            row["match_true"] = int((gt >= 0).sum())
+            row["match_agree"] = int((pred == gt).sum())
+            row["match_points"] = len(gt)
+        if keep_matches and matches is not None:
+            row["matches"] = matches.tolist()
+        rows.append(row)
+    return rows
+
+
+def aggregate(rows: list[dict]) -> dict[str, dict[str, dict[str, float]]]:
+    """Rows -> {protocol: {method: metrics}}, plus an "all" protocol when there are several.
+    Metrics: the paper's RMSE / MAE, isotropic means and medians, recalls, failures, pairs,
+    the median time per pair, and Table 5's precision / accuracy / recall / F1 of the matches
+    used for the pose (the K_c best mutual matches)."""
+    groups: dict[tuple[str, str], list[dict]] = defaultdict(list)
+    for r in rows:
+        groups[r["protocol"], r["method"]].append(r)
+        groups["all", r["method"]].append(r)
+    if len({r["protocol"] for r in rows}) == 1:
+        groups = {k: v for k, v in groups.items() if k[0] != "all"}
+    out: dict[str, dict[str, dict[str, float]]] = defaultdict(dict)
+    for (protocol, method), group in sorted(groups.items()):
+        pred = np.stack([np.reshape(r["transform"], (4, 4)) for r in group])
+        gt = np.stack([np.reshape(r["pose"], (4, 4)) for r in group])
+        m = registration_metrics(pred, gt)
+        m["failures"] = float(sum(not r["success"] for r in group))
+        m["pairs"] = float(len(group))
+        m["seconds_median"] = float(np.median([r["seconds"] for r in group]))
+        if all("match_correct" in r for r in group):
+            m.update(_matching(group))
+        out[protocol][method] = m
+    return dict(out)
+
+
+def _matching(group: list[dict]) -> dict[str, float]:
+    correct = sum(r["match_correct"] for r in group)
+    predicted = sum(r["match_predicted"] for r in group)
+    true = sum(r["match_true"] for r in group)
+    precision = correct / predicted if predicted else 0.0
+    recall = correct / true if true else 0.0
+    f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+    accuracy = sum(r["match_agree"] for r in group) / sum(r["match_points"] for r in group)
+    return {"match_precision": precision, "match_recall": recall, "match_f1": f1,
+            "match_accuracy": accuracy}  # fmt: skip

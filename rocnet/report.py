@@ -1,0 +1,204 @@
+"""The evaluation report: Markdown tables in the paper's layout, a per-pair CSV, and PNG figures
+(error CDFs, matches as in the paper's Fig. 3, before/after views), all rendered headless with
+matplotlib's Agg backend.
+
+    paths = write_report(out_dir, rows, table, header, figures)
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import re
+from pathlib import Path
+
+import numpy as np
+
+from rocnet.io import atomic_write
+
+PAPER_COLUMNS = (  # (metric key, header, format)
+    ("rmse_r", "RMSE(R)", "{:.3f}"),
+    ("mae_r", "MAE(R)", "{:.3f}"),
+    ("rmse_t", "RMSE(t)", "{:.4f}"),
+    ("mae_t", "MAE(t)", "{:.4f}"),
+)
+EXTRA_COLUMNS = (
+    ("rot_err_median", "median R (deg)", "{:.3f}"),
+    ("trans_err_median", "median t", "{:.4f}"),
+    ("recall_1deg_0.01", "recall(1deg, 0.01)", "{:.2f}"),
+    ("recall_5deg_0.05", "recall(5deg, 0.05)", "{:.2f}"),
+    ("match_precision", "match precision", "{:.2f}"),
+    ("failures", "failures", "{:.0f}"),
+    ("seconds_median", "ms / pair", "{:.0f}"),
+)
+CSV_FIELDS = ("pair", "protocol", "method", "success", "reason", "rot_err", "trans_err",
+              "seconds", "match_correct", "match_predicted", "match_true")  # fmt: skip
+
+
+def markdown_table(methods: dict[str, dict[str, float]]) -> str:
+    """{method: metrics} -> one Markdown table: the paper's four columns, then ours."""
+    cols = PAPER_COLUMNS + EXTRA_COLUMNS
+    lines = ["| method | " + " | ".join(h for _, h, _ in cols) + " |",
+             "|---|" + "---:|" * len(cols)]  # fmt: skip
+    for method, m in methods.items():
+        cells = []
+        for key, _, fmt in cols:
+            v = m.get(key)
+            if v is None:
+                cells.append("-")
+            else:
+                cells.append(fmt.format(v * 1000 if key == "seconds_median" else v))
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def per_pair_csv(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=CSV_FIELDS, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for r in sorted(rows, key=lambda r: (r["protocol"], r["pair"], r["method"])):
+        w.writerow(r)
+    return buf.getvalue()
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def cdf_figure(rows: list[dict], protocol: str, path: Path) -> None:
+    """Cumulative distributions of rotation and translation errors, one curve per method."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for method in dict.fromkeys(r["method"] for r in rows):
+        group = [r for r in rows if r["method"] == method and r["protocol"] == protocol]
+        for ax, key in zip(axes, ("rot_err", "trans_err"), strict=True):
+            v = np.sort([r[key] for r in group])
+            ax.step(v, np.arange(1, len(v) + 1) / len(v), where="post", label=method)
+    axes[0].set(xscale="log", xlabel="rotation error (deg)", ylabel="fraction of pairs")
+    axes[1].set(xscale="log", xlabel="translation error")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"error CDF, {protocol}")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def _view(points: np.ndarray) -> np.ndarray:
+    """A fixed oblique projection (N, 3) -> (N, 2)."""
+    a, b = np.deg2rad(30), np.deg2rad(20)
+    rz = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+    rx = np.array([[1, 0, 0], [0, np.cos(b), -np.sin(b)], [0, np.sin(b), np.cos(b)]])
+    return (points @ (rx @ rz).T)[:, [0, 2]]
+
+
+def matches_figure(src, tgt, matches, pose, threshold: float, path: Path, title: str) -> None:
+    """The paper's Fig. 3: src beside tgt, a line per match, green when the true pose takes the
+    src point within ``threshold`` of its match, red otherwise."""
+    from rocnet.geometry import apply_transform
+
+    plt = _plt()
+    matches = np.asarray(matches, dtype=int).reshape(-1, 2)
+    a = _view(src - src.mean(0))
+    b = _view(tgt - tgt.mean(0))
+    b[:, 0] += np.ptp(a[:, 0]) * 1.2 + 1e-9
+    ok = np.linalg.norm(apply_transform(src[matches[:, 0]], pose) - tgt[matches[:, 1]], axis=1)
+    ok = ok < threshold
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.scatter(*a.T, s=2, c="0.6")
+    ax.scatter(*b.T, s=2, c="0.6")
+    for (i, j), good in zip(matches, ok, strict=True):
+        ax.plot([a[i, 0], b[j, 0]], [a[i, 1], b[j, 1]], lw=0.4, c="g" if good else "r")
+    ax.set_title(f"{title}: {int(ok.sum())}/{len(ok)} matches correct")
+    ax.set_aspect("equal")
+    ax.axis("off")
+    _save(fig, path)
+
+
+def before_after_figure(src, tgt, transform, path: Path, title: str) -> None:
+    """src (blue) and tgt (orange) as given, and after src is moved by ``transform``."""
+    from rocnet.geometry import apply_transform
+
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(8, 4))
+    for ax, s, name in ((axes[0], src, "before"), (axes[1], apply_transform(src, transform),
+                                                    "after")):  # fmt: skip
+        ax.scatter(*_view(tgt).T, s=2, c="tab:orange", label="tgt")
+        ax.scatter(*_view(s).T, s=2, c="tab:blue", label="src")
+        ax.set_title(name)
+        ax.set_aspect("equal")
+        ax.axis("off")
+    axes[0].legend(loc="lower left", fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def _save(fig, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    with atomic_write(path) as f:
+        fig.savefig(f, dpi=100, format="png")
+    plt.close(fig)
+
+
+def write_report(
+    out: str | Path,
+    rows: list[dict],
+    table: dict[str, dict[str, dict[str, float]]],
+    header: list[str],
+    figures: list[dict],
+    threshold: float = 0.05,
+) -> list[Path]:
+    """Write ``report.md``, ``pairs.csv``, ``summary.csv`` and the PNGs under ``out``.
+    ``figures``: a few pairs as {"id", "src", "tgt", "pose", "matches", "transform"}."""
+    out = Path(out)
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    md = ["# RoCNet evaluation", "", *header, ""]
+    for protocol, methods in table.items():
+        md += [f"## {protocol}", "", markdown_table(methods), ""]
+        if protocol != "all":
+            png = out / "figures" / f"cdf_{protocol}.png"
+            cdf_figure(rows, protocol, png)
+            md += [f"![error CDF, {protocol}](figures/{png.name})", ""]
+            written.append(png)
+    failed = [r for r in rows if not r["success"]]
+    if failed:
+        md += ["## Failures", "", "Counted in every error metric as the identity transform.", ""]
+        reasons: dict[tuple[str, str], int] = {}
+        for r in failed:
+            key = (r["method"], r["reason"] or "unknown")
+            reasons[key] = reasons.get(key, 0) + 1
+        md += [f"- {m}: {n} x {reason}" for (m, reason), n in sorted(reasons.items())] + [""]
+    if figures:
+        md += ["## Examples", ""]
+    for f in figures:
+        stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", f["id"]).strip("_")
+        if f.get("matches") is not None and len(f["matches"]):
+            png = out / "figures" / f"matches_{stem}.png"
+            matches_figure(f["src"], f["tgt"], f["matches"], f["pose"], threshold, png, f["id"])
+            md += [f"![matches {f['id']}](figures/{png.name})"]
+            written.append(png)
+        png = out / "figures" / f"registration_{stem}.png"
+        before_after_figure(f["src"], f["tgt"], f["transform"], png, f["id"])
+        md += [f"![registration {f['id']}](figures/{png.name})", ""]
+        written.append(png)
+    for name, text in (("report.md", "\n".join(md) + "\n"), ("pairs.csv", per_pair_csv(rows)),
+                       ("summary.csv", summary_csv(table))):  # fmt: skip
+        with atomic_write(out / name) as f:
+            f.write(text.encode())
+        written.append(out / name)
+    return written
+
+
+def summary_csv(table: dict[str, dict[str, dict[str, float]]]) -> str:
+    keys = sorted({k for methods in table.values() for m in methods.values() for k in m})
+    lines = ["protocol,method," + ",".join(keys)]
+    for protocol, methods in table.items():
+        for method, m in methods.items():
+            lines.append(f"{protocol},{method}," + ",".join(f"{m.get(k, '')}" for k in keys))
+    return "\n".join(lines) + "\n"

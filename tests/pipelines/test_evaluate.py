@@ -1,0 +1,228 @@
+"""The evaluator through real components: a local Ray with 2 actors, MLflow on sqlite, Open3D,
+the registry; and the downstream paths (pyfunc in a fresh process, `rocnet register`)."""
+
+import csv
+import dataclasses
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import mlflow
+import numpy as np
+import pytest
+import ray
+
+from datagen.pairs import ProtocolParams, make_pair
+from datagen.shapes import make_shape
+from datagen.shards import pair_sample, write_shard
+from datagen.sources import SourceShape
+from pipelines.datagen import SourceConfig
+from pipelines.evaluate import KILL_ENV, EvalConfig, decide_promotion, evaluate
+from rocnet import RoCNet
+from rocnet.baselines import BASELINES, classical_register
+from rocnet.evaluation import EvalPair, aggregate, evaluate_pair
+from rocnet.io import write_points
+from rocnet.model import save_checkpoint
+from rocnet.registry import log_and_register, resolve
+from tests.helpers import TINY
+
+SMALL = ProtocolParams(num_points=256, partial_points=192)
+
+
+@pytest.fixture(scope="module")
+def registry(tmp_path_factory, overfit):
+    """A sqlite registry with `tiny` v1 (random weights, @champion) and v2 (the session's
+    overfitted model, @candidate), and a local Ray with 2 CPUs for the module."""
+    root = tmp_path_factory.mktemp("evaluate")
+    uri = f"sqlite:///{root / 'mlruns.db'}"
+    old = os.environ.get("MLFLOW_TRACKING_URI")
+    os.environ["MLFLOW_TRACKING_URI"] = uri
+    mlflow.set_tracking_uri(uri)
+    mlflow.set_experiment("t")
+    for name, model, alias in (("random", RoCNet(TINY), "champion"),
+                               ("overfit", overfit.model, "candidate")):  # fmt: skip
+        ckpt = root / f"{name}.pt"
+        save_checkpoint(ckpt, model)
+        with mlflow.start_run():
+            log_and_register(ckpt, "tiny", alias)
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield root, uri
+    ray.shutdown()
+    if old is None:
+        os.environ.pop("MLFLOW_TRACKING_URI", None)
+    else:
+        os.environ["MLFLOW_TRACKING_URI"] = old
+
+
+def config(root: Path, name: str, **kw) -> EvalConfig:
+    base = {"data": "clean,partial_noise", "pairs": 3, "params": SMALL, "workers": 2,
+            "source": SourceConfig(count=4, seed=3), "out": str(root / name), "figures": 2,
+            "tracking_uri": f"sqlite:///{root / 'mlruns.db'}"}  # fmt: skip
+    return EvalConfig(**{**base, **kw})
+
+
+def test_oracle_matches_give_zero_error():
+    """Ground-truth matches through the same RANSAC and metrics: exactly zero error."""
+    rng = np.random.default_rng(0)
+    pairs = [make_pair(make_shape(i, 0).points, "partial", rng, SMALL) for i in range(3)]
+    rows = []
+    for i, p in enumerate(pairs):
+        rows += evaluate_pair(EvalPair(str(i), "partial", p.src, p.tgt, p.transform, p.corr),
+                              ["oracle"])  # fmt: skip
+    m = aggregate(rows)["partial"]["oracle"]
+    assert m["rmse_r"] < 1e-3 and m["rmse_t"] < 1e-5 and m["recall_1deg_0.01"] == 1.0
+    assert m["failures"] == 0 and m["pairs"] == 3
+
+
+def test_icp_on_identical_clouds_and_baselines_are_finite():
+    points = make_shape(5, 1, 512).points
+    r = classical_register(points, points, "icp")
+    assert r.success and np.allclose(r.transform, np.eye(4), atol=1e-6)
+    pair = make_pair(points, "partial_noise", np.random.default_rng(1), SMALL)
+    for method in BASELINES:
+        r = classical_register(pair.src, pair.tgt, method)
+        assert np.all(np.isfinite(r.transform)), method
+        assert np.allclose(r.transform[:3, :3] @ r.transform[:3, :3].T, np.eye(3), atol=1e-6)
+
+
+def test_a_failed_pair_counts_as_identity_with_its_reason():
+    src = np.zeros((40, 3))  # degenerate: every point the same
+    pair = EvalPair("flat", "clean", src, src.copy(), np.eye(4), np.zeros((0, 2), int))
+    pose = np.eye(4)
+    pose[:3, 3] = [0.3, 0, 0]
+    pair.pose = pose
+    rows = evaluate_pair(pair, ["oracle"])
+    assert not rows[0]["success"] and "fewer than 3" in rows[0]["reason"]
+    assert rows[0]["trans_err"] == pytest.approx(0.3)  # identity, not dropped
+    assert aggregate(rows)["clean"]["oracle"]["failures"] == 1
+
+
+def test_two_ray_workers_evaluate_a_registered_model(registry):
+    root, _ = registry
+    cfg = config(root, "run", model="models:/tiny@candidate",
+                 methods=("rocnet", "icp", "fpfh_ransac", "oracle"))  # fmt: skip
+    result = evaluate(cfg, progress=False)
+    assert result["model"].version == 2  # the alias was resolved to a version
+    rows = result["rows"]
+    assert len(rows) == 6 * 4 and len({r["pair"] for r in rows}) == 6
+    table = result["table"]
+    assert set(table) == {"clean", "partial_noise", "all"}
+    assert table["clean"]["oracle"]["rmse_r"] < 1e-3  # the metric path, end to end
+    for methods in table.values():
+        for m in methods.values():
+            assert all(np.isfinite(v) for v in m.values())
+    assert "match_precision" in table["all"]["rocnet"]
+    # The MLflow evaluation run, linked both ways to the version.
+    client = mlflow.MlflowClient()
+    run = client.get_run(result["run_id"])
+    assert run.data.tags["model_name"] == "tiny" and run.data.tags["model_version"] == "2"
+    assert client.get_model_version("tiny", "2").tags["eval_run_id"] == result["run_id"]
+    assert "all/rocnet/rmse_r" in run.data.metrics
+    logged = {a.path for a in client.list_artifacts(result["run_id"], "report")}
+    assert {"report/report.md", "report/pairs.csv", "report/figures"} <= logged
+    # The report files are well formed.
+    out = root / "run"
+    report = (out / "report.md").read_text()
+    assert "| method | RMSE(R) | MAE(R) | RMSE(t) | MAE(t) |" in report
+    assert "## clean" in report and "## partial_noise" in report
+    with open(out / "pairs.csv") as f:
+        assert len(list(csv.DictReader(f))) == 24
+    pngs = sorted((out / "figures").glob("*.png"))
+    assert any(p.name.startswith("cdf_") for p in pngs)
+    assert any(p.name.startswith("matches_") for p in pngs)
+    assert any(p.name.startswith("registration_") for p in pngs)
+    import matplotlib.image
+
+    for p in pngs:
+        assert matplotlib.image.imread(p).shape[2] in (3, 4), p
+
+
+def test_a_killed_actor_loses_no_pair(registry, tmp_path, monkeypatch):
+    root, _ = registry
+    monkeypatch.setenv(KILL_ENV, f"{tmp_path}:2")  # an actor SIGKILLs itself at its 2nd pair
+    cfg = config(root, "killed", model="models:/tiny/1", methods=("rocnet", "icp"), pairs=4,
+                 track=False)  # fmt: skip
+    rows = evaluate(cfg, progress=False)["rows"]
+    assert (tmp_path / "killed").exists()  # the kill happened
+    keys = [(r["pair"], r["method"]) for r in rows]
+    assert len(keys) == len(set(keys)) == 8 * 2  # every pair once per method
+
+
+def test_promotion_is_decided_on_the_same_pairs(registry, overfit):
+    """v2 (overfitted on one pair) against the @champion v1 (random weights), on that pair:
+    v2 wins and becomes the champion; the reason is in the report."""
+    root, _ = registry
+    p = overfit.pair
+    shape = SourceShape(p.src, "overfit")
+    shards = root / "overfit-shards"
+    shards.mkdir()
+    write_shard(str(shards), "shard-000000.tar", [pair_sample(p, shape, TINY, "k0", 0)])
+    cfg = config(root, "promote", model="models:/tiny@candidate", data=str(shards),
+                 methods=("rocnet",), promote=True, promote_metric="rot_err_median")  # fmt: skip
+    result = evaluate(cfg, progress=False)
+    assert result["champion"] == 1 and "champion" in result["table"]["partial"]
+    assert result["promoted"], result["why"]
+    assert "rot_err_median" in result["why"] and "champion" in result["why"]
+    assert int(mlflow.MlflowClient().get_model_version_by_alias("tiny", "champion").version) == 2
+    assert "promotion to @champion: yes" in (root / "promote" / "report.md").read_text()
+    mlflow.MlflowClient().set_registered_model_alias("tiny", "champion", 1)  # restore
+
+
+def test_decide_promotion_rules():
+    table = {"all": {"rocnet": {"recall_5deg_0.05": 0.8, "rot_err_median": 2.0},
+                     "icp": {"recall_5deg_0.05": 0.3, "rot_err_median": 9.0},
+                     "fpfh_ransac": {"recall_5deg_0.05": 0.9, "rot_err_median": 1.0}}}  # fmt: skip
+    ok, why = decide_promotion(table, "recall_5deg_0.05", has_champion=False)
+    assert not ok and "fpfh_ransac" in why  # the best classical method wins here
+    table["all"]["champion"] = {"recall_5deg_0.05": 0.7, "rot_err_median": 3.0}
+    assert decide_promotion(table, "recall_5deg_0.05", has_champion=True)[0]
+    assert decide_promotion(table, "rot_err_median", has_champion=True)[0]  # lower is better
+
+
+def test_unknown_model_alias_or_version_is_a_clear_error(registry):
+    with pytest.raises(ValueError, match=r"no alias @nope; aliases: @candidate -> v2"):
+        resolve("models:/tiny@nope")
+    with pytest.raises(ValueError, match=r"no version 9; versions: \[1, 2\]"):
+        resolve("models:/tiny/9")
+    with pytest.raises(ValueError, match=r"no registered model 'nope'; registered: \['tiny'\]"):
+        resolve("models:/nope@champion")
+    root, uri = registry
+    env = {**os.environ, "MLFLOW_TRACKING_URI": uri}
+    out = subprocess.run(
+        [sys.executable, "-m", "rocnet.cli", "evaluate", "--model", "models:/tiny@nope",
+         "--data", "clean", f"out={root / 'x'}"],
+        capture_output=True, text=True, timeout=300, env=env,
+    )  # fmt: skip
+    assert out.returncode == 2 and "@champion -> v1" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
+
+
+def test_downstream_use_in_fresh_processes(registry, tmp_path):
+    """The registry path a downstream team uses: a pyfunc in a new interpreter, and the CLI."""
+    root, uri = registry
+    env = {**os.environ, "MLFLOW_TRACKING_URI": uri}
+    pair = make_pair(make_shape(2, 4).points, "clean", np.random.default_rng(4), SMALL)
+    np.save(tmp_path / "a.npy", pair.src)
+    np.save(tmp_path / "b.npy", pair.tgt)
+    code = ("import mlflow, numpy as np; m = mlflow.pyfunc.load_model('models:/tiny@champion'); "
+            f"out = m.predict({{'src': np.load('{tmp_path}/a.npy'), "
+            f"'tgt': np.load('{tmp_path}/b.npy')}}); print(out['transform'].shape)")  # fmt: skip
+    py = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                        timeout=300, env=env, cwd=tmp_path)  # fmt: skip
+    assert py.returncode == 0 and "(4, 4)" in py.stdout, py.stderr[-2000:]
+    write_points(tmp_path / "a.ply", pair.src)
+    write_points(tmp_path / "b.ply", pair.tgt)
+    cli = subprocess.run(
+        [sys.executable, "-m", "rocnet.cli", "register", str(tmp_path / "a.ply"),
+         str(tmp_path / "b.ply"), "--model", "models:/tiny@champion", "--json"],
+        capture_output=True, text=True, timeout=300, env=env, cwd=tmp_path,
+    )  # fmt: skip
+    assert cli.returncode in (0, 1), cli.stderr[-2000:]  # 1: random weights may not register
+    assert "tiny v1" in cli.stderr and '"transform"' in cli.stdout
+
+
+def test_evaluate_config_rejects_unknown_methods(registry):
+    root, _ = registry
+    with pytest.raises(ValueError, match="unknown.*'sift'"):
+        evaluate(dataclasses.replace(config(root, "bad"), methods=("sift",)), progress=False)
