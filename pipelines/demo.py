@@ -1,132 +1,248 @@
-"""The registration demo: train a small RoCNet on generated shapes for a fixed number of steps,
-then register partial + noisy pairs of unseen shape instances: print the recovered transform of
-the first next to the true one, and the median errors over all of them, without and with ICP.
-Everything is generated; nothing is downloaded.
+"""The main job: the whole pipeline on the embedded default, under one work directory.
 
-    python -m pipelines.demo [--config pipelines/configs/demo.yaml] [--workdir runs/demo] [k=v ...]
+    python -m pipelines.demo [--config pipelines/configs/demo.yaml] [--workdir runs/demo] [k=v]
+
+1. datagen: a Ray job writes train, validation and test shards of generated shapes;
+2. train: torchrun with ``nproc`` processes trains on them (DDP), tracked in MLflow, and
+   registers the model as ``models:/<name>@candidate``;
+3. evaluate: Ray actors score the candidate against the classical methods on the test shards,
+   promote it to ``@champion`` if it wins, and write the report.
+
+Everything goes under ``--workdir`` (shards/, checkpoints/, report/, mlruns.db with its
+artifacts); deleting it starts from scratch. A rerun skips finished stages (the shards in a
+manifest with the same config hash, a finished and registered training run, an evaluation of
+that version) and a killed run resumes inside the stage it was in. ``RAY_ADDRESS`` and
+``MLFLOW_TRACKING_URI`` point the same job at a cluster and a tracking server.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
+import os
+import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-import torch
-from tqdm import tqdm
+import yaml
 
-from datagen.pairs import ProtocolParams, make_pair
-from datagen.shapes import NUM_CATEGORIES, make_shape
-from rocnet import ModelConfig, PoseConfig, RoCNet, register
-from rocnet.config import config_to_dict, load_config
-from rocnet.geometry import rotation_angle_deg
-from rocnet.matching import dense_assignment, gap_loss
-from rocnet.metrics import registration_metrics
-from rocnet.model import save_checkpoint
-from rocnet.registration import prepare
+from pipelines.datagen import DatagenConfig
+from pipelines.evaluate import EvalConfig
+from pipelines.train import TrainConfig
+from rocnet.config import config_hash, config_to_dict, load_config
+from rocnet.io import atomic_write
 
 DEFAULT_CONFIG = Path(__file__).parent / "configs" / "demo.yaml"
 
 
 @dataclass(frozen=True)
 class DemoConfig:
-    steps: int = 500
-    lr: float = 1e-3
-    train_points: int = 512
-    test_points: int = 1024
-    test_pairs: int = 8
-    protocol: str = "partial_noise"
-    seed: int = 0
-    model: ModelConfig = field(default_factory=ModelConfig)
-    pose: PoseConfig = field(default_factory=PoseConfig)
+    """Three datagen jobs, one training run and one evaluation. Their output paths and the
+    tracking URI are set from the work directory; the rest is as in each stage's own config."""
+
+    train_data: DatagenConfig = field(default_factory=DatagenConfig)
+    val_data: DatagenConfig = field(default_factory=DatagenConfig)
+    test_data: DatagenConfig = field(default_factory=DatagenConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    evaluate: EvalConfig = field(default_factory=EvalConfig)
+    nproc: int = 2  # torchrun processes
 
 
-def protocol_params(points: int) -> ProtocolParams:
-    """``points`` per cloud, cropped to 3/4 of them, as 768 of 1,024 in the paper."""
-    return ProtocolParams(num_points=points, partial_points=points * 3 // 4)
+@dataclass(frozen=True)
+class Layout:
+    """Where each stage writes, under the work directory."""
+
+    root: Path
+
+    @property
+    def shards(self) -> Path:
+        return self.root / "shards"
+
+    @property
+    def tracking_uri(self) -> str:
+        return os.environ.get("MLFLOW_TRACKING_URI") or f"sqlite:///{self.root / 'mlruns.db'}"
+
+    @property
+    def stages(self) -> Path:
+        return self.root / "stages.json"
 
 
-def training_sample(pair, cfg: ModelConfig) -> dict[str, torch.Tensor]:
-    """A Pair -> the network's inputs (prepared as ``register`` prepares them) and the dense
-    ground truth, batch of one."""
-    inputs = prepare(pair.src, pair.tgt, cfg).tensors()
-    gt = dense_assignment(torch.as_tensor(pair.corr), len(pair.src), len(pair.tgt))[None]
-    return {**inputs, "gt": gt}
+def resolve(cfg: DemoConfig, layout: Layout) -> DemoConfig:
+    """Point every stage at the work directory."""
+    shards = layout.shards
+    data = {
+        name: dataclasses.replace(getattr(cfg, name), out=str(shards / name.split("_")[0]))
+        for name in ("train_data", "val_data", "test_data")
+    }
+    train = dataclasses.replace(
+        cfg.train, train_shards=str(shards / "train"), val_shards=str(shards / "val"),
+        out_dir=str(layout.root), tracking_uri=layout.tracking_uri,
+    )  # fmt: skip
+    evaluate = dataclasses.replace(
+        cfg.evaluate, model=f"models:/{cfg.train.model_name}@candidate", data=str(shards / "test"),
+        out=str(layout.root / "report"), cache=str(layout.root / "cache"),
+        tracking_uri=layout.tracking_uri,
+    )  # fmt: skip
+    return dataclasses.replace(cfg, **data, train=train, evaluate=evaluate)
 
 
-def train(cfg: DemoConfig) -> RoCNet:
-    torch.manual_seed(cfg.seed)
-    rng = np.random.default_rng(cfg.seed)
-    model = RoCNet(cfg.model).train()
-    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
-    bar = tqdm(range(cfg.steps), desc="demo: training", unit="step", file=sys.stderr)
-    for _ in bar:
-        shape = make_shape(int(rng.integers(NUM_CATEGORIES)), seed=int(rng.integers(1, 2**31)))
-        pair = make_pair(shape.points, cfg.protocol, rng, protocol_params(cfg.train_points))
-        batch = training_sample(pair, cfg.model)
-        out = model(batch["src"], batch["tgt"], batch["src_normals"], batch["tgt_normals"])
-        loss = gap_loss(out["log_assignment"], batch["gt"], cfg.model.gap_alpha)
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
-        opt.step()
-        bar.set_postfix(loss=f"{loss.item():.3f}")
-    return model.eval()
+def _read_stages(layout: Layout) -> dict:
+    return json.loads(layout.stages.read_text()) if layout.stages.is_file() else {}
+
+
+def _write_stages(layout: Layout, stages: dict) -> None:
+    with atomic_write(layout.stages) as f:
+        f.write(json.dumps(stages, indent=2, sort_keys=True).encode())
+
+
+def _banner(n: int, text: str) -> None:
+    print(f"\n== {n}/3 {text}", file=sys.stderr, flush=True)
+
+
+def stage_datagen(cfg: DemoConfig, layout: Layout, stages: dict) -> None:
+    """The three shard sets on one Ray (local unless RAY_ADDRESS); a set whose manifest has
+    this config's hash is complete and skipped, a partial one resumes."""
+    import ray
+
+    from pipelines.datagen import run
+
+    todo = []
+    for name in ("train_data", "val_data", "test_data"):
+        dcfg = getattr(cfg, name)
+        manifest = Path(dcfg.out) / "manifest.json"
+        done = manifest.is_file() and json.loads(manifest.read_text())["config_hash"] == (
+            config_hash(dcfg)
+        )
+        print(f"   {name}: {'complete, skipped' if done else 'generating'}", file=sys.stderr)
+        if not done:
+            todo.append(dcfg)
+    if not todo:
+        return
+    address = os.environ.get("RAY_ADDRESS")
+    ray.init(address=address or None, num_cpus=None if address else cfg.nproc,
+             include_dashboard=False, log_to_driver=False)  # fmt: skip
+    try:
+        for dcfg in todo:
+            m = run(dcfg)
+            print(f"   {m['num_samples']} pairs in {len(m['shards'])} shards at {dcfg.out}",
+                  file=sys.stderr)  # fmt: skip
+    finally:
+        ray.shutdown()
+    stages["datagen"] = {"done": time.time()}
+
+
+def _registered_version(name: str, run_id: str, uri: str) -> int | None:
+    import mlflow
+
+    mlflow.set_tracking_uri(uri)
+    try:
+        versions = mlflow.MlflowClient().search_model_versions(f"name='{name}'")
+    except mlflow.exceptions.MlflowException:
+        return None
+    mine = [int(v.version) for v in versions if v.run_id == run_id]
+    return max(mine) if mine else None
+
+
+def stage_train(cfg: DemoConfig, layout: Layout, stages: dict) -> int:
+    """torchrun DDP training; skipped when the checkpoint is final and registered, resumed from
+    the last checkpoint otherwise. -> the registered version."""
+    import torch
+
+    t = cfg.train
+    ckpt = layout.root / "checkpoints" / "last.pt"
+    if ckpt.is_file():
+        payload = torch.load(ckpt, weights_only=True, map_location="cpu")
+        version = _registered_version(t.model_name, payload.get("mlflow_run_id", ""),
+                                      t.tracking_uri)  # fmt: skip
+        if payload.get("step") == t.steps and version is not None:
+            print(f"   finished and registered as {t.model_name} v{version}: skipped",
+                  file=sys.stderr)  # fmt: skip
+            return version
+        print(f"   resuming from step {payload.get('step')}", file=sys.stderr)
+    config_file = layout.root / "train.yaml"
+    config_file.write_text(yaml.safe_dump(config_to_dict(t), sort_keys=False))
+    script = Path(__file__).with_name("train.py")
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone",
+           f"--nproc-per-node={cfg.nproc}", str(script), "--config", str(config_file),
+           "--resume"]  # fmt: skip
+    env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1")}
+    if subprocess.call(cmd, env=env) != 0:
+        raise RuntimeError("training failed; rerun the same command to resume it")
+    payload = torch.load(ckpt, weights_only=True, map_location="cpu")
+    version = _registered_version(t.model_name, payload["mlflow_run_id"], t.tracking_uri)
+    if version is None:
+        raise RuntimeError(f"training finished but registered no version of {t.model_name}")
+    stages["train"] = {"version": version, "run_id": payload["mlflow_run_id"]}
+    return version
+
+
+def stage_evaluate(cfg: DemoConfig, layout: Layout, stages: dict, version: int) -> dict:
+    """The Ray evaluator on the test shards; skipped when this version was evaluated with this
+    config (its table is reused)."""
+    from pipelines.evaluate import evaluate
+
+    e = cfg.evaluate
+    key = {"version": version, "config_hash": config_hash(e)}
+    table_file = Path(e.out) / "table.json"
+    done = stages.get("evaluate", {})
+    if {k: done.get(k) for k in key} == key and table_file.is_file():
+        print(f"   version {version} already evaluated: skipped", file=sys.stderr)
+        return done | {"table": json.loads(table_file.read_text())}
+    result = evaluate(e)
+    stages["evaluate"] = key | {"run_id": result["run_id"], "promoted": result["promoted"],
+                                "why": result["why"]}  # fmt: skip
+    return stages["evaluate"] | {"table": result["table"]}
+
+
+def run(cfg: DemoConfig, workdir: str | Path) -> dict:
+    layout = Layout(Path(workdir).resolve())
+    layout.root.mkdir(parents=True, exist_ok=True)
+    cfg = resolve(cfg, layout)
+    stages = _read_stages(layout)
+    t0 = time.perf_counter()
+    _banner(1, "datagen: Ray writes train / val / test shards")
+    stage_datagen(cfg, layout, stages)
+    _write_stages(layout, stages)
+    _banner(2, f"train: torchrun, {cfg.nproc} DDP processes, {cfg.train.steps} steps")
+    version = stage_train(cfg, layout, stages)
+    _write_stages(layout, stages)
+    _banner(3, f"evaluate: {cfg.train.model_name} v{version} against "
+               f"{', '.join(m for m in cfg.evaluate.methods if m != 'rocnet')}")  # fmt: skip
+    ev = stage_evaluate(cfg, layout, stages, version)
+    _write_stages(layout, stages)
+    return {"cfg": cfg, "layout": layout, "version": version, "evaluation": ev,
+            "seconds": time.perf_counter() - t0}  # fmt: skip
+
+
+def print_summary(result: dict) -> None:
+    from pipelines.evaluate import summary_table
+
+    cfg, layout, ev = result["cfg"], result["layout"], result["evaluation"]
+    name = cfg.train.model_name
+    alias = "champion" if ev.get("promoted") else "candidate"
+    print(f"\nRoCNet demo: {name} v{result['version']}, {result['seconds']:.0f} s\n")
+    print(summary_table(ev["table"]))
+    print(f"\npromotion to @champion: {'yes' if ev.get('promoted') else 'no'} ({ev.get('why')})")
+    print(f"report and pictures: {Path(cfg.evaluate.out) / 'report.md'} "
+          f"(figures in {Path(cfg.evaluate.out) / 'figures'})")  # fmt: skip
+    uri = cfg.train.tracking_uri
+    if uri.startswith("sqlite:///"):
+        print(f"MLflow UI: mlflow ui --backend-store-uri {uri} --host 127.0.0.1 --port 5000 "
+              "(then open http://127.0.0.1:5000)")  # fmt: skip
+    else:
+        print(f"MLflow: {uri}")
+    print("register two files of your own with the trained model:\n"
+          f"  MLFLOW_TRACKING_URI={uri} rocnet register a.ply b.ply "
+          f"--model models:/{name}@{alias}")  # fmt: skip
+    print(f"outputs: {layout.root} (delete it to start from scratch)")
 
 
 def main(args: argparse.Namespace) -> int:
     cfg = load_config(DemoConfig, args.config or DEFAULT_CONFIG, args.override)
-    workdir = Path(args.workdir)
-    workdir.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    model = train(cfg)
-    ckpt = workdir / "demo.pt"
-    save_checkpoint(ckpt, model, demo_config=config_to_dict(cfg))
-    train_s = time.perf_counter() - t0
-
-    # Test pairs: training draws shape seeds from [1, 2^31), so seed 0 instances are unseen.
-    rng = np.random.default_rng(cfg.seed + 1)
-    rows = {"RoCNet + RANSAC": [], "RoCNet + RANSAC + ICP": []}
-    truths = []
-    for i in range(cfg.test_pairs):
-        shape = make_shape(int(rng.integers(NUM_CATEGORIES)), seed=0)
-        pair = make_pair(shape.points, cfg.protocol, rng, protocol_params(cfg.test_points))
-        truths.append(pair.transform)
-        for name, icp in zip(rows, (False, True), strict=True):
-            result = register(pair.src, pair.tgt, model, pose=cfg.pose, icp=icp)
-            rows[name].append(result.transform)
-            if i == 0 and not icp:
-                first = (shape, pair, result)
-
-    shape, pair, result = first
-    rot_err = float(rotation_angle_deg(pair.transform[:3, :3].T @ result.transform[:3, :3]))
-    t_err = float(np.linalg.norm(pair.transform[:3, 3] - result.transform[:3, 3]))
-    np.set_printoptions(precision=4, suppress=True)
-    print(f"\nTrained {cfg.steps} steps in {train_s:.0f} s; checkpoint: {ckpt}")
-    print(
-        f"Test pair: unseen instance of {shape.name}, protocol {cfg.protocol}, "
-        f"{len(pair.src)} and {len(pair.tgt)} points"
-    )
-    print("True transform:\n", pair.transform)
-    print("Recovered transform:\n", result.transform)
-    print(
-        f"Rotation error {rot_err:.3f} deg, translation error {t_err:.4f}; "
-        f"{result.num_matches} matches, {result.inlier_count} RANSAC inliers, "
-        f"{result.timings['total'] * 1000:.0f} ms"
-    )
-    print(f"\nOn {cfg.test_pairs} unseen {cfg.protocol} pairs:")
-    print("| method | median rot. err (deg) | median trans. err | recall (5 deg, 0.05) |")
-    print("|---|---|---|---|")
-    for name, preds in rows.items():
-        m = registration_metrics(np.stack(preds), np.stack(truths))
-        print(
-            f"| {name} | {m['rot_err_median']:.2f} | {m['trans_err_median']:.4f} "
-            f"| {m['recall_5deg_0.05']:.2f} |"
-        )
-    print(f"\nRegister your own files: rocnet register a.ply b.ply --model {ckpt}")
+    print_summary(run(cfg, args.workdir))
     return 0
 
 

@@ -63,6 +63,7 @@ class EvalConfig:
     seed: int = 0
     figures: int = 3  # pairs drawn in the report
     out: str = "runs/evaluate"
+    cache: str | None = None  # registry downloads (default: OUT/.models)
     tracking_uri: str = "sqlite:///runs/mlruns.db"  # MLFLOW_TRACKING_URI wins when set
     experiment: str = "rocnet-eval"
     track: bool = True
@@ -338,7 +339,7 @@ def evaluate(cfg: EvalConfig, progress: bool = True) -> dict:
     if cfg.model:
         from rocnet.registry import resolve, resolve_version
 
-        cache = str(Path(cfg.out).resolve() / ".models")  # registry downloads stay under --out
+        cache = str(Path(cfg.cache or Path(cfg.out) / ".models").resolve())
         model_ref = resolve(cfg.model, cache)  # a clear error for an unknown name/alias/version
         pinned = f"models:/{model_ref.name}/{model_ref.version}" if model_ref.name else cfg.model
         refs["rocnet"] = {"uri": pinned, "cache": cache}

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import torch
 import torch.distributed as dist
+from tqdm import tqdm
 
 from rocnet.config import (
     ModelConfig,
@@ -275,6 +276,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
     batches = take(stream, (steps - start) * cfg.grad_accum)
     autocast = torch.autocast("cuda", dtype=torch.bfloat16) if cuda else nullcontext()
     t_last, samples = time.perf_counter(), 0
+    bar = tqdm(total=steps, initial=start, desc="train", unit="step", disable=rank != 0,
+               file=sys.stderr, mininterval=2.0)  # fmt: skip
     for step in range(start, steps):
         lr = lr_at(step, steps, cfg)
         for group in opt.param_groups:
@@ -302,6 +305,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
                 step,
             )
             t_last, samples = now, 0
+            bar.update(1)
+            bar.set_postfix(loss=f"{loss_sum:.3f}", refresh=False)
             if val_urls and cfg.val_every and (step + 1) % cfg.val_every == 0:
                 tracker.log(validate(model, val_urls, cfg, device), step)
             if (step + 1) % cfg.log_every == 0:
@@ -309,6 +314,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
         if cfg.checkpoint_every and (step + 1) % cfg.checkpoint_every == 0:
             checkpoint(step + 1)
 
+    bar.close()
     # -- the end: final checkpoint, artifacts, registration --------------------------------------
     checkpoint(steps)
     out.mkdir(parents=True, exist_ok=True)

@@ -182,14 +182,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "demo",
-        help="train a small model on generated shapes, then register a new pair",
-        description="The registration demo on the embedded generated shapes (no download). "
-        "Trailing key=value words override the demo config, e.g. steps=200 model.dim=32.",
+        help="the main job: Ray datagen -> DDP training -> MLflow registry -> Ray evaluator",
+        description="The whole pipeline on the embedded generated shapes (no download), "
+        "under --workdir; a rerun skips finished stages. Trailing key=value words override "
+        "pipelines/configs/demo.yaml, e.g. train.steps=200 evaluate.workers=1.",
     )
     p.add_argument(
         "--config", default=None, help="demo YAML (default: pipelines/configs/demo.yaml)"
     )
-    p.add_argument("--workdir", default="runs/demo", help="where the checkpoint is written")
+    p.add_argument("--workdir", default="runs/demo", help="where every output goes")
     p.set_defaults(func=lambda a: __import__("pipelines.demo").demo.main(a))
     return parser
 

@@ -1,35 +1,77 @@
-"""The demo through its real entry point (`rocnet demo`), with a tiny budget."""
+"""The main job end to end through its real entry point (`rocnet demo`) with a tiny budget:
+Ray datagen -> torchrun (2 gloo ranks) -> MLflow registry -> Ray evaluator -> report; then a
+rerun that skips every finished stage."""
 
+import json
+import os
 import subprocess
 import sys
 
-import numpy as np
+import mlflow
 
-from rocnet import RoCNet
+TINY = [
+    "train_data.source.count=6", "train_data.pairs_per_shape=2", "train_data.shard_size=4",
+    "train_data.params.num_points=128", "train_data.params.partial_points=96",
+    "val_data.source.count=2", "val_data.shard_size=2", "val_data.params.num_points=128",
+    "val_data.params.partial_points=96", "test_data.source.count=3", "test_data.shard_size=2",
+    "test_data.params.num_points=256", "test_data.params.partial_points=192",
+    "train.model.dim=32", "train.model.layers=1", "train.model.dgcnn_channels=[32]",
+    "train.model.dgcnn_k=8", "train.model.sinkhorn_iters=5", "train.steps=4",
+    "train.warmup_steps=1", "train.val_every=2", "train.val_batches=2", "train.checkpoint_every=2",
+    "evaluate.methods=[rocnet,icp]", "evaluate.figures=1",
+]  # fmt: skip
 
 
-def test_demo_trains_saves_and_prints_both_transforms(tmp_path):
-    out = subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", "demo", "--workdir", str(tmp_path), "steps=3",
-         "model.dim=32", "model.layers=1", "model.dgcnn_channels=[32]", "model.sinkhorn_iters=5",
-         "test_pairs=2"],
-        capture_output=True, text=True, timeout=300,
+def demo(workdir, cwd, *extra):
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    env.pop("MLFLOW_TRACKING_URI", None)
+    return subprocess.run(
+        [sys.executable, "-m", "rocnet.cli", "demo", "--workdir", str(workdir), *TINY, *extra],
+        capture_output=True, text=True, timeout=900, env=env, cwd=cwd,
     )  # fmt: skip
-    assert out.returncode == 0, out.stderr
-    assert "True transform" in out.stdout and "Recovered transform" in out.stdout
-    assert "Rotation error" in out.stdout
-    assert "| RoCNet + RANSAC + ICP |" in out.stdout and "On 2 unseen" in out.stdout
-    model = RoCNet.from_checkpoint(tmp_path / "demo.pt")
-    assert model.config.dim == 32 and model.config.layers == 1
-    # The printed true transform is a rigid 4x4.
-    lines = out.stdout.split("True transform:")[1].split("Recovered")[0]
-    t = np.array([float(v) for v in lines.replace("[", " ").replace("]", " ").split()])
-    assert t.shape == (16,) and np.allclose(t[12:], [0, 0, 0, 1])
 
 
-def test_demo_rejects_an_unknown_key(tmp_path):
-    out = subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", "demo", "--workdir", str(tmp_path), "stepz=3"],
-        capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
+def test_the_main_job_end_to_end_then_a_rerun_skips_every_stage(tmp_path):
+    work, cwd = tmp_path / "work", tmp_path / "cwd"
+    cwd.mkdir()
+    first = demo(work, cwd)
+    assert first.returncode == 0, (first.stdout + first.stderr)[-4000:]
+    # Every stage's outputs, all under the work directory.
+    for name in ("train", "val", "test"):
+        manifest = json.loads((work / "shards" / name / "manifest.json").read_text())
+        assert manifest["num_samples"] > 0
+    assert (work / "checkpoints" / "last.pt").is_file()
+    report = work / "report"
+    assert "| method | RMSE(R)" in (report / "report.md").read_text()
+    assert list((report / "figures").glob("cdf_*.png"))
+    assert list((report / "figures").glob("registration_*.png"))
+    assert list(cwd.iterdir()) == []  # nothing written outside the work directory
+    mlflow.set_tracking_uri(f"sqlite:///{work / 'mlruns.db'}")
+    client = mlflow.MlflowClient()
+    version = client.get_model_version_by_alias("rocnet", "candidate")
+    evals = client.search_runs(
+        [client.get_experiment_by_name("rocnet-eval").experiment_id],
+        f"tags.model_version = '{version.version}'",
+    )
+    assert len(evals) == 1 and evals[0].data.tags["model_name"] == "rocnet"
+    # What it prints at the end.
+    out = first.stdout
+    assert "| rocnet |" in out and "| icp |" in out
+    assert "promotion to @champion:" in out
+    assert "mlflow ui --backend-store-uri sqlite:///" in out and "--host 127.0.0.1" in out
+    assert "rocnet register a.ply b.ply --model models:/rocnet@" in out
+    assert "report and pictures:" in out
+    # A rerun skips every finished stage and registers nothing new.
+    second = demo(work, cwd)
+    assert second.returncode == 0, second.stderr[-3000:]
+    assert second.stderr.count("complete, skipped") == 3
+    assert "finished and registered as rocnet v1: skipped" in second.stderr
+    assert "already evaluated: skipped" in second.stderr
+    assert len(client.search_model_versions("name='rocnet'")) == 1
+    assert len(client.search_runs([evals[0].info.experiment_id])) == 1
+
+
+def test_the_main_job_rejects_an_unknown_key(tmp_path):
+    out = demo(tmp_path, tmp_path, "train.stepz=3")
     assert out.returncode == 2 and "unknown key" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
