@@ -157,7 +157,7 @@ def stage_train(cfg: DemoConfig, layout: Layout, stages: dict) -> int:
         payload = torch.load(ckpt, weights_only=True, map_location="cpu")
         version = _registered_version(t.model_name, payload.get("mlflow_run_id", ""),
                                       t.tracking_uri)  # fmt: skip
-        if payload.get("step") == t.steps and version is not None:
+        if payload.get("step") == payload.get("total_steps") and version is not None:
             print(f"   finished and registered as {t.model_name} v{version}: skipped",
                   file=sys.stderr)  # fmt: skip
             return version
@@ -206,7 +206,8 @@ def run(cfg: DemoConfig, workdir: str | Path) -> dict:
     _banner(1, "datagen: Ray writes train / val / test shards")
     stage_datagen(cfg, layout, stages)
     _write_stages(layout, stages)
-    _banner(2, f"train: torchrun, {cfg.nproc} DDP processes, {cfg.train.steps} steps")
+    length = f"{cfg.train.steps} steps" if cfg.train.steps else f"{cfg.train.epochs} epochs"
+    _banner(2, f"train: torchrun, {cfg.nproc} DDP processes, {length}")
     version = stage_train(cfg, layout, stages)
     _write_stages(layout, stages)
     _banner(3, f"evaluate: {cfg.train.model_name} v{version} against "

@@ -263,7 +263,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
     def checkpoint(step: int) -> None:
         if rank == 0:
             save_checkpoint(
-                ckpt_path, model, optimizer=opt.state_dict(), step=step,
+                ckpt_path, model, optimizer=opt.state_dict(), step=step, total_steps=steps,
                 rng_cpu=torch.get_rng_state(), mlflow_run_id=tracker.run_id,
                 pending_metrics=json.dumps(tracker.pending), train_config=config_to_dict(cfg),
             )  # fmt: skip

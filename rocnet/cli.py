@@ -25,13 +25,13 @@ def cmd_register(args: argparse.Namespace) -> int:
     from rocnet.io import read_points, write_points
     from rocnet.registration import register
 
-    if args.model is None:
-        raise ValueError("--model: no model given (a checkpoint written by training or the demo)")
     pose = load_config(PoseConfig, args.config, args.override)
     src, tgt = read_points(args.src), read_points(args.tgt)
     with tempfile.TemporaryDirectory(prefix="rocnet-model-") as cache:
         model = args.model
-        if model.startswith("models:/"):  # a registry version: MLFLOW_TRACKING_URI, else sqlite
+        if model and model.startswith(
+            "models:/"
+        ):  # a registry version: MLFLOW_TRACKING_URI, else sqlite
             from rocnet.registry import resolve
 
             _mlflow_env()
@@ -76,6 +76,13 @@ def cmd_models(args: argparse.Namespace) -> int:
     from rocnet.registry import list_versions, promote
 
     _mlflow_env()
+    if args.models_command == "import-pretrained":
+        from rocnet.registry import import_pretrained
+
+        version = import_pretrained(args.name, args.alias)
+        print(f"{args.name} v{version} @{args.alias}: the shipped pretrained weights "
+              f"(models:/{args.name}@{args.alias})")  # fmt: skip
+        return 0
     if args.models_command == "promote":
         promote(args.name, args.version, args.alias)
         print(f"{args.name}@{args.alias} -> version {args.version}")
@@ -111,7 +118,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("src")
     p.add_argument("tgt")
-    p.add_argument("--model", help="checkpoint path (.pt), models:/NAME@ALIAS or models:/NAME/N")
+    p.add_argument(
+        "--model",
+        help="checkpoint path (.pt), models:/NAME@ALIAS or models:/NAME/N "
+        "(default: the pretrained weights shipped with the package)",
+    )
     p.add_argument("--out", help="write SRC, transformed into TGT's frame, to this file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--config", help="YAML with pose-estimation settings (PoseConfig fields)")
@@ -178,6 +189,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("name")
     q.add_argument("version", type=int)
     q.add_argument("--alias", default="champion")
+    q = msub.add_parser("import-pretrained", help="register the shipped weights as a version")
+    q.add_argument("--name", default="rocnet-pretrained")
+    q.add_argument("--alias", default="pretrained")
     p.set_defaults(func=cmd_models)
 
     p = sub.add_parser(

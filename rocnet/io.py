@@ -19,6 +19,20 @@ ARRAY_FORMATS = (".npy", ".txt")
 MESH_FORMATS = (".off",)
 SUPPORTED = POINT_FORMATS + ARRAY_FORMATS + MESH_FORMATS
 MESH_SAMPLES = 10_000  # points sampled on a mesh's surface
+MAX_COORDINATE = 1e15  # beyond this, float64 distances lose every digit a pose needs
+MAX_POINTS_ENV = "ROCNET_MAX_POINTS"  # the input budget: clouds larger than this are refused
+DEFAULT_MAX_POINTS = 20_000_000  # 480 MB as float64 (N, 3); register() subsamples anyway
+BYTES_PER_POINT = 64  # a file larger than budget x this cannot be a cloud within the budget
+
+
+def max_points() -> int:
+    raw = os.environ.get(MAX_POINTS_ENV)
+    if raw is None:
+        return DEFAULT_MAX_POINTS
+    try:
+        return max(1, int(raw))
+    except ValueError:
+        raise ValueError(f"{MAX_POINTS_ENV}={raw!r}: expected a whole number of points") from None
 
 
 @contextlib.contextmanager
@@ -42,16 +56,24 @@ def atomic_write(path: str | Path) -> Iterator:
 def validate_cloud(points, name: str = "points", min_points: int = 3) -> np.ndarray:
     """Check an (N, 3) cloud and return it as float64. ``name`` appears in every error."""
     try:
-        arr = np.asarray(points, dtype=np.float64)
+        raw = np.asarray(points)
+        if raw.dtype.kind == "c":
+            raise ValueError("complex coordinates; expected real numbers")
+        arr = raw.astype(np.float64)
     except (TypeError, ValueError) as e:
         raise ValueError(f"{name}: not a numeric array ({e})") from None
     if arr.ndim != 2 or arr.shape[1] != 3:
         raise ValueError(f"{name}: expected shape (N, 3), got {arr.shape}")
     if len(arr) < min_points:
         raise ValueError(f"{name}: {len(arr)} points, at least {min_points} are needed")
+    if len(arr) > max_points():
+        raise ValueError(f"{name}: {len(arr):,} points exceed the input budget of "
+                         f"{max_points():,} ({MAX_POINTS_ENV})")  # fmt: skip
     bad = ~np.isfinite(arr).all(axis=1)
     if bad.any():
         raise ValueError(f"{name}: {int(bad.sum())} point(s) with NaN or inf coordinates")
+    if np.abs(arr).max() > MAX_COORDINATE:
+        raise ValueError(f"{name}: coordinates beyond +-{MAX_COORDINATE:g}; rescale the cloud")
     if np.ptp(arr, axis=0).max() <= 1e-12 * max(1.0, np.abs(arr).max()):
         raise ValueError(f"{name}: all {len(arr)} points are identical")
     return arr
@@ -66,8 +88,12 @@ def read_points(path: str | Path, rng: np.random.Generator | None = None) -> np.
         raise ValueError(f"{path}: unknown file type {suffix!r}; supported: {', '.join(SUPPORTED)}")
     if not path.is_file():
         raise ValueError(f"{path}: file not found")
-    if path.stat().st_size == 0:
+    size = path.stat().st_size
+    if size == 0:
         raise ValueError(f"{path}: file is empty")
+    if size > max_points() * BYTES_PER_POINT:
+        raise ValueError(f"{path}: {size:,} bytes, more than a cloud within the input budget of "
+                         f"{max_points():,} points ({MAX_POINTS_ENV}) can take")  # fmt: skip
     if suffix in POINT_FORMATS:
         points = _read_open3d(path)
     elif suffix == ".npy":

@@ -162,12 +162,13 @@ def icp_refine(src: np.ndarray, tgt: np.ndarray, tgt_normals: np.ndarray, init: 
 def register(
     src,
     tgt,
-    model: RoCNet | str | Path,
+    model: RoCNet | str | Path | None = None,
     pose: PoseConfig | None = None,
     names: tuple[str, str] = ("src", "tgt"),
     **overrides,
 ) -> RegistrationResult:
-    """Register ``src`` (N, 3) onto ``tgt`` (M, 3) with a RoCNet model (or a checkpoint path).
+    """Register ``src`` (N, 3) onto ``tgt`` (M, 3) with a RoCNet model (or a checkpoint path;
+    None: the pretrained weights shipped with the package, which it says once on stderr).
 
     ``pose`` holds the pose-estimation settings (RANSAC, ICP, subsampling, normalisation);
     keyword ``overrides`` replace single fields of it, e.g. ``register(a, b, m, icp=True)``.
@@ -182,6 +183,10 @@ def register(
         raise ValueError(
             f"register: unknown option(s) {sorted(overrides)}; known: {known}"
         ) from None
+    if model is None:
+        from rocnet.pretrained import load_pretrained
+
+        model = load_pretrained()
     if isinstance(model, str | Path):
         model = RoCNet.from_checkpoint(model)
     if not isinstance(model, RoCNet):

@@ -173,3 +173,21 @@ def resolve(uri: str | Path, cache: str | Path | None = None) -> ModelRef:
     if not found:
         raise ValueError(f"--model {text}: version {version} holds no checkpoint artifact")
     return ModelRef(text, str(found[0]), name, version)
+
+
+def import_pretrained(name: str = "rocnet-pretrained", alias: str = "pretrained") -> int:
+    """Register the shipped weights (``rocnet/weights/``) as a new version of ``name`` with
+    ``alias``, from an MLflow run that records where they came from."""
+    import mlflow
+
+    from rocnet.model import load_checkpoint
+    from rocnet.pretrained import WEIGHTS, pretrained_path
+
+    path = pretrained_path()
+    payload = load_checkpoint(path)
+    mlflow.set_experiment("rocnet-pretrained")
+    with mlflow.start_run(run_name="import-pretrained"):
+        mlflow.set_tags({"source": f"rocnet/weights/{WEIGHTS}", "model_card": "docs/model-card.md",
+                         "training_run_id": str(payload.get("mlflow_run_id", ""))})  # fmt: skip
+        mlflow.log_params({f"model.{k}": str(v) for k, v in payload["model_config"].items()})
+        return log_and_register(path, name, alias)

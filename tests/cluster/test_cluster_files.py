@@ -15,7 +15,8 @@ YAMLS = sorted(CLUSTER.rglob("*.yaml"))
 def test_there_are_deployment_files_for_each_target():
     names = {p.relative_to(CLUSTER).as_posix() for p in CLUSTER.rglob("*") if p.is_file()}
     assert {"slurm/train.sbatch", "k8s/pytorchjob.yaml", "k8s/raycluster.yaml",
-            "k8s/rayjob-datagen.yaml", "ray/cluster.yaml", "mlflow/server.sh"} <= names  # fmt: skip
+            "k8s/rayjob-datagen.yaml", "k8s/rayjob-evaluate.yaml", "ray/cluster.yaml",
+            "mlflow/server.sh"} <= names  # fmt: skip
 
 
 @pytest.mark.parametrize("path", YAMLS, ids=lambda p: p.name)

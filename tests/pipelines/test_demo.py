@@ -6,8 +6,13 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import mlflow
+import pytest
+
+from pipelines.demo import DemoConfig
+from rocnet.config import ModelConfig, load_config
 
 TINY = [
     "train_data.source.count=6", "train_data.pairs_per_shape=2", "train_data.shard_size=4",
@@ -75,3 +80,19 @@ def test_the_main_job_rejects_an_unknown_key(tmp_path):
     out = demo(tmp_path, tmp_path, "train.stepz=3")
     assert out.returncode == 2 and "unknown key" in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("name, protocol, epochs", [
+    ("clean", "clean", 30), ("partial", "partial", 30), ("noisy", "partial_noise", 80),
+])  # fmt: skip
+def test_the_paper_configs_hold_the_papers_settings(name, protocol, epochs):
+    """pipelines/configs/paper-*.yaml: the same job at the paper's settings (Tables 1-3)."""
+    path = Path(__file__).parents[2] / "pipelines" / "configs" / f"paper-{name}.yaml"
+    cfg = load_config(DemoConfig, path)
+    assert cfg.train.model == ModelConfig()  # d = 96, L = 6, the paper's defaults
+    assert (cfg.train.model.dim, cfg.train.model.layers) == (96, 6)
+    assert cfg.train.lr == 1e-4 and cfg.evaluate.pose.top_k == 256
+    assert cfg.train_data.protocols == {protocol: 1.0}
+    assert cfg.train_data.pairs_per_shape * cfg.train.epochs == epochs
+    assert cfg.train_data.source.kind == "modelnet_h5" and cfg.train_data.source.split == "train"
+    assert cfg.test_data.source.split == "test"

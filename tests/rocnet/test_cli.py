@@ -75,9 +75,9 @@ def test_bad_input_exits_2_with_one_line(files, make, message):
     assert len(lines) == 1 and message in lines[0] and str(bad) in lines[0], out.stderr
 
 
-def test_missing_model_and_bad_override_exit_2(files):
-    out = rocnet("register", files / "src.ply", files / "tgt.npy")
-    assert out.returncode == 2 and "--model" in out.stderr
+def test_missing_model_file_and_bad_override_exit_2(files):
+    out = rocnet("register", files / "src.ply", files / "tgt.npy", "--model", files / "nope.pt")
+    assert out.returncode == 2 and "nope.pt" in out.stderr
     out = rocnet(
         "register", files / "src.ply", files / "tgt.npy", "--model", files / "model.pt", "icpp=1"
     )

@@ -68,11 +68,14 @@ def test_dustbins_taking_every_point_still_leave_matches_for_ransac():
         out = model(**prepare(src, src + 0.1, TINY).tensors())
     match, _ = mutual_max(out["log_assignment"])
     assert (match < 0).all()  # the paper's rule alone: nothing
+    real, _ = mutual_max(out["log_assignment"], dustbins=False)
+    available = int((real >= 0).sum())
+    assert available >= 3
     rows, cols, scores = select_matches(out["log_assignment"], 16)
-    assert len(rows) == 16 and len(set(rows)) == 16 and len(set(cols)) == 16
+    assert len(rows) == len(set(rows)) == len(set(cols)) == min(16, available)
     assert np.all(np.diff(scores) <= 0)  # best first
     result = register(src, src + 0.1, model, top_k=16)
-    assert result.num_matches == 16
+    assert result.num_matches == min(16, available)
 
 
 def test_degenerate_matches_give_a_failed_result_not_a_crash():

@@ -1,0 +1,56 @@
+# KubeRay RayJob: evaluate the @candidate model against the classical baselines on the test
+# shards, promote it to @champion if it wins, then tear the Ray cluster down. The tracking
+# server (cluster/mlflow/server.sh) holds the registry; its URI comes from a secret.
+apiVersion: ray.io/v1
+kind: RayJob
+metadata:
+  name: rocnet-evaluate
+spec:
+  entrypoint: >-
+    rocnet evaluate --model models:/rocnet@candidate --data /data/shards/test
+    --out /data/reports/rocnet-candidate --promote workers=32
+  shutdownAfterJobFinishes: true
+  ttlSecondsAfterFinished: 600
+  runtimeEnvYAML: |
+    env_vars:
+      RAY_USAGE_STATS_ENABLED: "0"
+      MLFLOW_DISABLE_TELEMETRY: "true"
+  rayClusterSpec:
+    rayVersion: "2.61.0"
+    headGroupSpec:
+      rayStartParams: {dashboard-host: "127.0.0.1", num-cpus: "0"}
+      template:
+        spec:
+          containers:
+            - name: ray-head
+              image: registry.example.com/rocnet:latest
+              env:
+                - name: RAY_AUTH_TOKEN
+                  valueFrom: {secretKeyRef: {name: ray-auth-token, key: token}}
+                - name: MLFLOW_TRACKING_URI
+                  valueFrom: {secretKeyRef: {name: mlflow, key: tracking-uri}}
+              volumeMounts:
+                - {name: data, mountPath: /data}
+          volumes:
+            - name: data
+              persistentVolumeClaim: {claimName: rocnet-data}
+    workerGroupSpecs:
+      - groupName: cpu
+        replicas: 8
+        rayStartParams: {}
+        template:
+          spec:
+            containers:
+              - name: ray-worker
+                image: registry.example.com/rocnet:latest
+                env:
+                  - name: RAY_AUTH_TOKEN
+                    valueFrom: {secretKeyRef: {name: ray-auth-token, key: token}}
+                  - name: MLFLOW_TRACKING_URI
+                    valueFrom: {secretKeyRef: {name: mlflow, key: tracking-uri}}
+                  - {name: OMP_NUM_THREADS, value: "1"}
+                volumeMounts:
+                  - {name: data, mountPath: /data}
+            volumes:
+              - name: data
+                persistentVolumeClaim: {claimName: rocnet-data}

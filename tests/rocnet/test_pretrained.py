@@ -1,0 +1,82 @@
+"""The pretrained weights shipped in the package (docs/model-card.md)."""
+
+import os
+import subprocess
+import sys
+
+import mlflow
+import numpy as np
+import pytest
+
+from datagen.pairs import make_pair
+from datagen.sources import load_generated
+from rocnet import register
+from rocnet.io import write_points
+from rocnet.metrics import pair_errors
+from rocnet.pretrained import load_pretrained, pretrained_path
+
+
+def test_the_shipped_weights_register_held_back_pairs_as_the_card_claims():
+    """Partial + noise pairs of generated shapes from seed 5 (training used seeds 100 and up):
+    the card's partial + noise claims, median under 2 degrees and recall(5 deg) >= 0.75."""
+    assert pretrained_path().stat().st_size < 20e6
+    shapes, _ = load_generated(8, seed=5)
+    rng = np.random.default_rng(0)
+    rot, trans = [], []
+    for shape in shapes:
+        pair = make_pair(shape.points, "partial_noise", rng)
+        result = register(pair.src, pair.tgt)  # no model: the shipped one
+        r, t = pair_errors(result.transform[None], pair.transform[None])
+        rot.append(r[0])
+        trans.append(t[0])
+    rot, trans = np.array(rot), np.array(trans)
+    assert np.median(rot) < 2.0, rot
+    assert np.mean((rot < 5) & (trans < 0.05)) >= 0.75, rot
+
+
+def test_register_without_a_model_in_a_fresh_process(tmp_path):
+    pair = make_pair(load_generated(1, seed=6)[0][0].points, "partial_noise",
+                     np.random.default_rng(1))  # fmt: skip
+    write_points(tmp_path / "a.ply", pair.src)
+    write_points(tmp_path / "b.ply", pair.tgt)
+    out = subprocess.run(
+        [sys.executable, "-m", "rocnet.cli", "register", str(tmp_path / "a.ply"),
+         str(tmp_path / "b.ply"), "--json"],
+        capture_output=True, text=True, timeout=300, cwd=tmp_path,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert out.stderr.count("shipped pretrained weights") == 1
+    assert '"transform"' in out.stdout
+
+
+def test_import_pretrained_gives_a_version_that_evaluate_loads(tmp_path):
+    import ray
+
+    from pipelines.datagen import SourceConfig
+    from pipelines.evaluate import EvalConfig, evaluate
+
+    uri = f"sqlite:///{tmp_path / 'mlruns.db'}"
+    env = {**os.environ, "MLFLOW_TRACKING_URI": uri}
+    out = subprocess.run(
+        [sys.executable, "-m", "rocnet.cli", "models", "import-pretrained"],
+        capture_output=True, text=True, timeout=300, env=env, cwd=tmp_path,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "rocnet-pretrained v1 @pretrained" in out.stdout
+    mlflow.set_tracking_uri(uri)
+    cfg = EvalConfig(model="models:/rocnet-pretrained@pretrained", data="partial_noise", pairs=2,
+                     source=SourceConfig(count=2, seed=8), methods=("rocnet",), workers=1,
+                     out=str(tmp_path / "report"), tracking_uri=uri)  # fmt: skip
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    try:
+        result = evaluate(cfg, progress=False)
+    finally:
+        ray.shutdown()
+    assert result["model"].version == 1
+    assert result["table"]["partial_noise"]["rocnet"]["pairs"] == 2
+
+
+def test_the_shipped_model_loads_once():
+    assert load_pretrained() is load_pretrained()
+    with pytest.raises(TypeError):
+        load_pretrained("other")  # takes nothing: one model per process
