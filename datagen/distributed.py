@@ -20,7 +20,7 @@ from tqdm import tqdm
 from datagen.pairs import ProtocolParams
 from datagen.shards import plan, shard_samples, shard_seed, write_shard
 from rocnet.config import ModelConfig
-from rocnet.io import atomic_write
+from rocnet.io import JobError, atomic_write
 
 # Fault-injection hook for tests: when this variable names an existing folder, the first attempt
 # of each shard task leaves a marker there and kills its worker process (os._exit), as a lost
@@ -91,16 +91,27 @@ def generate(
     t0 = time.perf_counter()
     bar = tqdm(total=len(shards), initial=len(records), desc="datagen", unit="shard",
                disable=not progress)  # fmt: skip
-    pairs = 0
+    pairs, failed = 0, []
     while pending:
         done, _ = ray.wait(list(pending), num_returns=1)
         for ref in done:
-            record = ray.get(ref)
-            records[pending.pop(ref)] = record
+            index = pending.pop(ref)
+            try:
+                record = ray.get(ref)
+            except ray.exceptions.RayError as e:  # retried 3 times already: give up on it
+                cause = getattr(e, "cause", None) or e
+                failed.append(f"shard-{index:06d}.tar: {type(cause).__name__}: "
+                              f"{' '.join(str(cause).split())[:200]}")  # fmt: skip
+                continue
+            records[index] = record
             pairs += record["count"]
             bar.update(1)
             bar.set_postfix(pairs_per_s=f"{pairs / (time.perf_counter() - t0):.1f}")
     bar.close()
+    if failed:  # the complete shards stay (renamed into place only when whole): rerun resumes
+        raise JobError(f"{len(failed)} of {len(shards)} shards failed after retries "
+                       f"({failed[0]}); the {len(records)} complete shards are kept and a rerun "
+                       "resumes from them")  # fmt: skip
     ordered = [records[i] for i in range(len(shards))]
     manifest = {
         **manifest_extra,

@@ -38,6 +38,7 @@ from rocnet.config import (
     load_config,
 )
 from rocnet.data import ReadStats, reader, take
+from rocnet.io import JobError
 from rocnet.matching import gap_loss, mutual_max
 from rocnet.metrics import matching_metrics, registration_metrics
 from rocnet.model import RoCNet, load_checkpoint, save_checkpoint
@@ -262,6 +263,15 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
 
     def checkpoint(step: int) -> None:
         if rank == 0:
+            try:
+                _save(step)
+            except OSError as e:
+                raise JobError(f"checkpoint {ckpt_path} at step {step} cannot be written "
+                               f"({e.strerror or e}); the last good checkpoint is kept: free "
+                               "space, then rerun with --resume") from e  # fmt: skip
+
+    def _save(step: int) -> None:
+        if rank == 0:
             save_checkpoint(
                 ckpt_path, model, optimizer=opt.state_dict(), step=step, total_steps=steps,
                 rng_cpu=torch.get_rng_state(), mlflow_run_id=tracker.run_id,
@@ -278,43 +288,45 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
     t_last, samples = time.perf_counter(), 0
     bar = tqdm(total=steps, initial=start, desc="train", unit="step", disable=rank != 0,
                file=sys.stderr, mininterval=2.0)  # fmt: skip
-    for step in range(start, steps):
-        lr = lr_at(step, steps, cfg)
-        for group in opt.param_groups:
-            group["lr"] = lr
-        loss_sum = 0.0
-        for micro in range(cfg.grad_accum):
-            batch = next(batches)
-            sync = micro == cfg.grad_accum - 1 or not distributed
-            with nullcontext() if sync else ddp.no_sync(), autocast:
-                out_ = ddp(**inputs(batch, device))
-                loss = gap_loss(
-                    out_["log_assignment"].float(), batch["gt"].to(device), cfg.model.gap_alpha
+    try:
+        for step in range(start, steps):
+            lr = lr_at(step, steps, cfg)
+            for group in opt.param_groups:
+                group["lr"] = lr
+            loss_sum = 0.0
+            for micro in range(cfg.grad_accum):
+                batch = next(batches)
+                sync = micro == cfg.grad_accum - 1 or not distributed
+                with nullcontext() if sync else ddp.no_sync(), autocast:
+                    out_ = ddp(**inputs(batch, device))
+                    loss = gap_loss(
+                        out_["log_assignment"].float(), batch["gt"].to(device), cfg.model.gap_alpha
+                    )
+                (loss / cfg.grad_accum).backward()
+                loss_sum += loss.item() / cfg.grad_accum
+                samples += len(batch["meta"])
+            torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
+            opt.step()
+            opt.zero_grad(set_to_none=True)
+
+            if rank == 0:
+                now = time.perf_counter()
+                tracker.log(
+                    {"loss": loss_sum, "lr": lr, "samples_per_s": samples * world / (now - t_last)},
+                    step,
                 )
-            (loss / cfg.grad_accum).backward()
-            loss_sum += loss.item() / cfg.grad_accum
-            samples += len(batch["meta"])
-        torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
-        opt.step()
-        opt.zero_grad(set_to_none=True)
+                t_last, samples = now, 0
+                bar.update(1)
+                bar.set_postfix(loss=f"{loss_sum:.3f}", refresh=False)
+                if val_urls and cfg.val_every and (step + 1) % cfg.val_every == 0:
+                    tracker.log(validate(model, val_urls, cfg, device), step)
+                if (step + 1) % cfg.log_every == 0:
+                    tracker.flush()
+            if cfg.checkpoint_every and (step + 1) % cfg.checkpoint_every == 0:
+                checkpoint(step + 1)
 
-        if rank == 0:
-            now = time.perf_counter()
-            tracker.log(
-                {"loss": loss_sum, "lr": lr, "samples_per_s": samples * world / (now - t_last)},
-                step,
-            )
-            t_last, samples = now, 0
-            bar.update(1)
-            bar.set_postfix(loss=f"{loss_sum:.3f}", refresh=False)
-            if val_urls and cfg.val_every and (step + 1) % cfg.val_every == 0:
-                tracker.log(validate(model, val_urls, cfg, device), step)
-            if (step + 1) % cfg.log_every == 0:
-                tracker.flush()
-        if cfg.checkpoint_every and (step + 1) % cfg.checkpoint_every == 0:
-            checkpoint(step + 1)
-
-    bar.close()
+    finally:
+        bar.close()  # before any error message, so it starts on its own line
     # -- the end: final checkpoint, artifacts, registration --------------------------------------
     checkpoint(steps)
     out.mkdir(parents=True, exist_ok=True)
@@ -425,3 +437,6 @@ if __name__ == "__main__":
     except ValueError as e:
         print(f"train: error: {' '.join(str(e).splitlines())}", file=sys.stderr)
         sys.exit(2)
+    except JobError as e:
+        print(f"train: failed: {' '.join(str(e).splitlines())}", file=sys.stderr)
+        sys.exit(1)

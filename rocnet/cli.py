@@ -12,6 +12,8 @@ import tempfile
 
 import numpy as np
 
+from rocnet.io import JobError
+
 EXIT_USAGE = 2
 
 
@@ -223,6 +225,9 @@ def main(argv: list[str] | None = None) -> int:
         message = " ".join(str(e).splitlines())
         print(f"rocnet {args.command}: error: {message}", file=sys.stderr)
         return EXIT_USAGE
+    except JobError as e:
+        print(f"rocnet {args.command}: failed: {' '.join(str(e).splitlines())}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         return 130
 

@@ -35,6 +35,11 @@ def max_points() -> int:
         raise ValueError(f"{MAX_POINTS_ENV}={raw!r}: expected a whole number of points") from None
 
 
+class JobError(RuntimeError):
+    """A pipeline stage failed in a way its user can act on; the message says what was kept
+    and what to do. The CLI prints it as one line and exits with status 1."""
+
+
 @contextlib.contextmanager
 def atomic_write(path: str | Path) -> Iterator:
     """Open a temporary file beside ``path`` for binary writing; on success it is fsynced and

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import math
 from pathlib import Path
 
@@ -124,5 +125,7 @@ def save_checkpoint(path: str | Path, model: RoCNet, **extra) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {"model": model.state_dict(), "model_config": config_to_dict(model.config), **extra}
+    buf = io.BytesIO()  # serialised in memory first: a full disk is then a plain OSError from
+    torch.save(payload, buf)  # the write below, not an error deep in torch's zip writer
     with atomic_write(path) as f:
-        torch.save(payload, f)
+        f.write(buf.getbuffer())

@@ -63,9 +63,9 @@ def write_config(root: Path, name: str, **overrides) -> Path:
     return path
 
 
-def train(root: Path, name: str, *extra: str, nproc: int = 2, timeout: int = 600):
+def train(root: Path, name: str, *extra: str, nproc: int = 2, timeout: int = 600, env=None):
     path = write_config(root, name)
-    env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true"}
+    env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true", **(env or {})}
     env.pop("MLFLOW_TRACKING_URI", None)
     return subprocess.run(
         [sys.executable, "-m", "rocnet.cli", "train", "--config", str(path),
@@ -288,3 +288,28 @@ def test_training_streams_pipe_urls(data, tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     rank = json.loads((data / "piped" / "ranks" / "rank-0.json").read_text())
     assert rank["steps"] == 4 and rank["bad_samples"] == 0 and rank["bad_shards"] == 0
+
+
+SECRETS = {
+    "AWS_SECRET_ACCESS_KEY": "wJalrXUtnFEMI-K7MDENG-bPxRfiCYEXAMPLEKEY",
+    "RAY_AUTH_TOKEN": "ray-token-3f9a1c0d5e7b2a4c6e8f0a1b",
+    "MLFLOW_TRACKING_PASSWORD": "hunter2-correct-horse-battery",
+    "HF_TOKEN": "hf_abcdefghijklmnopqrstuvwxyz0123",
+}
+
+
+def test_no_secret_from_the_environment_reaches_the_run(data, tmp_path):
+    """Secrets in the environment of a training run appear in none of its params, tags,
+    metrics names or text artifacts."""
+    out = train(data, "secrets", "steps=2", "val_every=0", nproc=1, env=SECRETS)
+    assert out.returncode == 0, out.stderr[-3000:]
+    c = client(data)
+    run = c.get_run(c.get_model_version_by_alias("secrets", "candidate").run_id)
+    texts = [json.dumps(run.data.params), json.dumps(run.data.tags), json.dumps(run.data.metrics),
+             out.stdout, out.stderr]  # fmt: skip
+    local = Path(mlflow.artifacts.download_artifacts(run_id=run.info.run_id, dst_path=tmp_path))
+    for f in local.rglob("*"):
+        if f.is_file() and f.suffix in (".yaml", ".json", ".txt", ".py", ".MLmodel", ""):
+            texts.append(f.read_text(errors="replace"))
+    for name, value in SECRETS.items():
+        assert not any(value in t for t in texts), f"{name} leaked"
