@@ -359,7 +359,11 @@ def evaluate(cfg: EvalConfig, progress: bool = True) -> dict:
     cfg_run = dataclasses.replace(cfg, methods=methods)
 
     pairs, manifest = test_pairs(cfg_run)
-    total = None if is_shard_spec(cfg.data) else cfg.pairs * len(cfg.data.split(","))
+    if is_shard_spec(cfg.data):
+        total = (manifest or {}).get("num_samples")
+        total = min(total, cfg.max_pairs) if total and cfg.max_pairs else total
+    else:
+        total = cfg.pairs * len(cfg.data.split(","))
     started = False
     if not ray.is_initialized():
         address = os.environ.get("RAY_ADDRESS")

@@ -18,6 +18,7 @@ import itertools
 import json
 import math
 import os
+import signal
 import sys
 import time
 from contextlib import nullcontext
@@ -280,10 +281,12 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
 
     # -- the loop --------------------------------------------------------------------------------
     stats = ReadStats()
-    seed = cfg.seed + 7919 * start  # a resumed run reads a new, still deterministic stream
+    # One deterministic stream per rank; a resumed run reads past the batches it consumed
+    # before, so it sees what an uninterrupted run would (decoding is cheap next to a step).
     stream = reader(train_urls, cfg.batch_size, cfg.shuffle, resampled=True, rank=rank,
-                    world=world, seed=seed, stats=stats, normalize=True)  # fmt: skip
-    batches = take(stream, (steps - start) * cfg.grad_accum)
+                    world=world, seed=cfg.seed, stats=stats, normalize=True)  # fmt: skip
+    consumed = start * cfg.grad_accum
+    batches = take(itertools.islice(stream, consumed, None), (steps - start) * cfg.grad_accum)
     autocast = torch.autocast("cuda", dtype=torch.bfloat16) if cuda else nullcontext()
     t_last, samples = time.perf_counter(), 0
     bar = tqdm(total=steps, initial=start, desc="train", unit="step", disable=rank != 0,
@@ -293,6 +296,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
             lr = lr_at(step, steps, cfg)
             for group in opt.param_groups:
                 group["lr"] = lr
+            _maybe_die(step, rank)
             loss_sum = 0.0
             for micro in range(cfg.grad_accum):
                 batch = next(batches)
@@ -408,6 +412,22 @@ def main(argv: list[str] | None = None) -> int:
     if args.ray:
         return train_on_ray(args.config, extra, args.resume, args.ray, args.gpu)
     return train(load_config(TrainConfig, args.config, extra), args.resume)
+
+
+# Fault-injection hook for tests: "FOLDER:STEP:RANK" makes that rank SIGKILL itself when it
+# reaches STEP, once (a marker in FOLDER remembers it), as a lost node would.
+KILL_ENV = "ROCNET_TRAIN_KILL_AT"
+
+
+def _maybe_die(step: int, rank: int) -> None:
+    spec = os.environ.get(KILL_ENV)
+    if not spec:
+        return
+    folder, at, who = spec.rsplit(":", 2)
+    marker = Path(folder) / "killed"
+    if step == int(at) and rank == int(who) and not marker.exists():
+        marker.touch()
+        os.kill(os.getpid(), signal.SIGKILL)
 
 
 def _flatten(d: dict, prefix: str = "") -> dict:

@@ -66,10 +66,11 @@ def cmd_train(args: argparse.Namespace) -> int:
         cmd += ["--gpu"] if args.gpu else []
     else:
         cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone",
-               f"--nproc-per-node={args.nproc}", str(script)]  # fmt: skip
+               f"--nproc-per-node={args.nproc}", f"--max-restarts={args.max_restarts}",
+               str(script)]  # fmt: skip
     if args.config:
         cmd += ["--config", args.config]
-    if args.resume:
+    if args.resume or args.max_restarts:  # a restarted worker must continue, not start over
         cmd.append("--resume")
     return subprocess.call(cmd + args.override)
 
@@ -155,6 +156,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="run on Ray Train (TorchTrainer) instead of torchrun: RAY_ADDRESS, else a local Ray",
     )  # fmt: skip
     p.add_argument("--gpu", action="store_true", help="with --ray: one GPU per Ray worker")
+    p.add_argument(
+        "--max-restarts",
+        type=int,
+        default=0,
+        help="torchrun: restart the workers "
+        "this often after a failure (they resume from the last checkpoint)",
+    )
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
     p.set_defaults(func=cmd_train)
 

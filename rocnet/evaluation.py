@@ -141,7 +141,9 @@ def aggregate(rows: list[dict]) -> dict[str, dict[str, dict[str, float]]]:
     if len({r["protocol"] for r in rows}) == 1:
         groups = {k: v for k, v in groups.items() if k[0] != "all"}
     out: dict[str, dict[str, dict[str, float]]] = defaultdict(dict)
-    for (protocol, method), group in sorted(groups.items()):
+    order = sorted(groups, key=lambda k: (k[0] == "all", k[0]))  # methods in the run's order
+    for protocol, method in order:
+        group = groups[protocol, method]
         pred = np.stack([np.reshape(r["transform"], (4, 4)) for r in group])
         gt = np.stack([np.reshape(r["pose"], (4, 4)) for r in group])
         m = registration_metrics(pred, gt)

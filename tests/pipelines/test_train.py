@@ -313,3 +313,30 @@ def test_no_secret_from_the_environment_reaches_the_run(data, tmp_path):
             texts.append(f.read_text(errors="replace"))
     for name, value in SECRETS.items():
         assert not any(value in t for t in texts), f"{name} leaked"
+
+
+def test_a_killed_rank_is_restarted_and_resumes_the_same_run_with_the_same_losses(data, tmp_path):
+    """SIGKILL rank 1 at step 7; torchrun restarts the workers (--max-restarts 1), they resume
+    from the step-6 checkpoint in the same MLflow run, and the losses of steps 6-11 match an
+    uninterrupted run with the same seed."""
+    common = ("steps=12", "checkpoint_every=6", "val_every=0")
+    straight = train(data, "straight", *common)
+    assert straight.returncode == 0, straight.stderr[-3000:]
+    killed = train(data, "killed", *common, "--max-restarts", "1",
+                   env={"ROCNET_TRAIN_KILL_AT": f"{tmp_path}:7:1"})  # fmt: skip
+    assert killed.returncode == 0, killed.stderr[-3000:]
+    assert (tmp_path / "killed").exists()  # the rank did die
+    c = client(data)
+
+    def losses(name):
+        run_id = c.get_model_version_by_alias(name, "candidate").run_id
+        history = c.get_metric_history(run_id, "loss")
+        return run_id, {m.step: m.value for m in history}, [m.step for m in history]
+
+    _, ref, _ = losses("straight")
+    run_id, got, steps = losses("killed")
+    assert sorted(steps) == list(range(12))  # one run, every step once
+    runs = c.search_runs([c.get_run(run_id).info.experiment_id], "params.model_name = 'killed'")
+    assert [r.info.run_id for r in runs] == [run_id]  # the restart did not open a second run
+    np.testing.assert_allclose([got[s] for s in range(6, 12)], [ref[s] for s in range(6, 12)],
+                               rtol=1e-4)  # fmt: skip
