@@ -460,20 +460,30 @@ def summary_table(table: dict) -> str:
                        table.items())  # fmt: skip
 
 
-def main(args: argparse.Namespace) -> int:
+def cli_overrides(args: argparse.Namespace) -> list[str]:
+    """The command line as EvalConfig overrides: the flags win over trailing key=value words
+    (which ``--methods`` and ``--source``, taking several words, may have swallowed)."""
     overrides = list(args.override)
-    for flag, key in (("model", "model"), ("data", "data"), ("out", "out")):
+    for flag in ("methods", "source"):
+        overrides += [w for w in getattr(args, flag) or [] if "=" in w]
+    for flag in ("model", "data", "out"):
         if getattr(args, flag):
-            overrides.append(f"{key}={getattr(args, flag)}")
+            overrides.append(f"{flag}={getattr(args, flag)}")
     if args.methods:
-        overrides.append(f"methods=[{','.join(args.methods)}]")
+        overrides.append(f"methods=[{','.join(w for w in args.methods if '=' not in w)}]")
     if args.source:
-        kind, *path = args.source
-        overrides.append(f"source.kind={kind}")
-        if path:
-            overrides.append(f"source.path={path[0]}")
+        words = [w for w in args.source if "=" not in w]
+        if not 1 <= len(words) <= 2:
+            raise ValueError(f"--source: expected KIND [PATH], got {' '.join(words)!r}")
+        overrides.append(f"source.kind={words[0]}")
+        overrides += [f"source.path={words[1]}"] if len(words) == 2 else []
     if args.promote:
         overrides.append("promote=true")
+    return overrides
+
+
+def main(args: argparse.Namespace) -> int:
+    overrides = cli_overrides(args)
     cfg = load_config(EvalConfig, args.config, overrides)
     result = evaluate(cfg)
     print(summary_table(result["table"]))

@@ -150,7 +150,7 @@ def validate(model: RoCNet, urls: list[str], cfg: TrainConfig, device) -> dict[s
         rows, cols, _ = select_matches(out["log_assignment"], pose_cfg.top_k)
         src, tgt = batch["src"][0].numpy(), batch["tgt"][0].numpy()
         est = ransac_pose(src[rows], tgt[cols], pose_cfg.ransac_iters,
-                          pose_cfg.inlier_threshold, pose_cfg.seed)  # fmt: skip
+                          pose_cfg.inlier_threshold, pose_cfg.seed, pose_cfg.refine)  # fmt: skip
         estimates.append(est.transform)  # identity when it failed: counted, not dropped
         poses.append(batch["pose"][0].numpy())
     model.train()

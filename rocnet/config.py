@@ -59,6 +59,7 @@ class PoseConfig:
     top_k: int = 256  # paper: K_c = 256 best-scored mutual matches enter RANSAC
     ransac_iters: int = 500  # paper: at most 500 iterations
     inlier_threshold: float = 0.05  # metres on unit-sphere objects; the noise is clipped at 0.05
+    refine: tuple[float, ...] = (0.6, 0.4)  # final refits at these fractions of the threshold
     estimator: str = "ransac"  # "ransac", or "svd" on all matches (paper's Table 7 ablation)
     icp: bool = False  # point-to-plane ICP refinement with Open3D (beyond the paper)
     icp_threshold: float = 0.05
@@ -69,6 +70,7 @@ class PoseConfig:
 
     def __post_init__(self) -> None:
         _check(self.top_k >= 3, "top_k must be >= 3")
+        _check(all(0 < f <= 1 for f in self.refine), "refine: fractions in (0, 1]")
         _check(self.ransac_iters >= 1, "ransac_iters must be >= 1")
         _check(self.inlier_threshold > 0, "inlier_threshold must be > 0")
         _check(self.estimator in ("ransac", "svd"), "estimator: ransac or svd")

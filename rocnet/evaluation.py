@@ -66,7 +66,7 @@ def _oracle(pair: EvalPair, pose: PoseConfig):
     if len(corr) < 3:
         return np.eye(4), False, "fewer than 3 true matches", None
     est = ransac_pose(pair.src[corr[:, 0]], pair.tgt[corr[:, 1]], pose.ransac_iters,
-                      pose.inlier_threshold, pose.seed)  # fmt: skip
+                      pose.inlier_threshold, pose.seed, pose.refine)  # fmt: skip
     return est.transform, est.success, est.reason, None
 
 

@@ -47,12 +47,14 @@ def ransac_pose(
     iters: int = 500,
     threshold: float = 0.05,
     seed: int = 0,
+    refine: tuple[float, ...] = (),
 ) -> PoseEstimate:
     """RANSAC over 3-point Kabsch hypotheses, all drawn and scored at once, then a refit.
 
     src, tgt: (K, 3) matched points. Deterministic for a given seed. The best hypothesis has the
     most inliers (residual below ``threshold``), ties broken by the lower truncated residual sum;
-    the result is Kabsch refit on its inliers, repeated while the inlier set grows (at most 3x).
+    the result is Kabsch refit on its inliers, repeated while the inlier set grows (at most 3x),
+    then refit on the inliers of each tighter threshold in ``refine`` (fractions of it).
     """
     k = len(src)
     if k < 3:
@@ -90,4 +92,14 @@ def ransac_pose(
         mask = new_mask
         if not grown:
             break
+    # Polish (beyond the paper): refit on the inliers of ever tighter thresholds, given as
+    # fractions of ``threshold``, while at least 8 remain. Neighbours of the true match that
+    # pass the loose threshold bias the fit by about a degree; this removes most of that.
+    for fraction in refine:
+        tight = (
+            np.linalg.norm(apply_transform(src, transform) - tgt, axis=-1) < fraction * threshold
+        )
+        if tight.sum() < 8:
+            break
+        transform = kabsch(src[tight], tgt[tight])
     return PoseEstimate(transform, mask, success=True)

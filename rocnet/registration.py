@@ -217,7 +217,8 @@ def register(
     # 3. Pose from the matches (normalised frames), then optional ICP.
     t = time.perf_counter()
     if pose.estimator == "ransac":
-        est = ransac_pose(xs[rows], xt[cols], pose.ransac_iters, pose.inlier_threshold, pose.seed)
+        est = ransac_pose(xs[rows], xt[cols], pose.ransac_iters, pose.inlier_threshold, pose.seed,
+                          pose.refine)  # fmt: skip
     else:
         est = svd_pose(xs[rows], xt[cols])
     timings["pose"] = time.perf_counter() - t

@@ -21,6 +21,7 @@ from pipelines.datagen import SourceConfig
 from pipelines.evaluate import KILL_ENV, EvalConfig, decide_promotion, evaluate
 from rocnet import RoCNet
 from rocnet.baselines import BASELINES, classical_register
+from rocnet.config import load_config
 from rocnet.evaluation import EvalPair, aggregate, evaluate_pair
 from rocnet.io import write_points
 from rocnet.model import save_checkpoint
@@ -226,3 +227,21 @@ def test_evaluate_config_rejects_unknown_methods(registry):
     root, _ = registry
     with pytest.raises(ValueError, match="unknown.*'sift'"):
         evaluate(dataclasses.replace(config(root, "bad"), methods=("sift",)), progress=False)
+
+
+def test_cli_flags_and_trailing_overrides():
+    from pipelines.evaluate import cli_overrides
+    from rocnet.cli import build_parser
+
+    def parse(*argv):
+        args, extra = build_parser().parse_known_args(["evaluate", *argv])
+        args.override = [x for x in extra if "=" in x]
+        return load_config(EvalConfig, None, cli_overrides(args))
+
+    cfg = parse("--model", "m.pt", "--source", "modelnet_resampled", "/d", "source.split=test",
+                "pairs=7", "--methods", "rocnet", "icp", "workers=1")  # fmt: skip
+    assert cfg.source.kind == "modelnet_resampled" and cfg.source.path == "/d"
+    assert cfg.source.split == "test" and cfg.pairs == 7 and cfg.workers == 1
+    assert cfg.methods == ("rocnet", "icp") and cfg.model == "m.pt"
+    with pytest.raises(ValueError, match="KIND"):
+        parse("--source", "a", "b", "c")
