@@ -12,12 +12,15 @@ import sys
 import tempfile
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import ray
 
-from benchmarks.common import machine, print_table
 from pipelines.datagen import SourceConfig
 from pipelines.evaluate import EvalConfig, evaluate
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import machine, print_table  # noqa: E402
 
 
 def main() -> int:
