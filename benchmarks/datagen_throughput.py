@@ -22,7 +22,7 @@ from common import machine, print_table  # noqa: E402
 
 from datagen.distributed import generate  # noqa: E402
 from datagen.pairs import ProtocolParams, make_pair  # noqa: E402
-from datagen.shards import _write_tar, pair_sample  # noqa: E402
+from datagen.shards import pair_sample, write_tar  # noqa: E402
 from datagen.sources import load_generated, load_modelnet_h5  # noqa: E402
 from rocnet.config import ModelConfig  # noqa: E402
 from rocnet.data import reader  # noqa: E402
@@ -45,7 +45,7 @@ def stage_costs(shapes, n: int = 40) -> dict[str, float]:
         out["normals"].append(time.perf_counter() - t)
         t = time.perf_counter()
         sample = pair_sample(pair, shape, cfg, f"{i:05d}", 0)  # includes normals again
-        _write_tar(io.BytesIO(), [sample])
+        write_tar(io.BytesIO(), [sample])
         out["encode + write"].append(time.perf_counter() - t - out["normals"][-1])
     return {k: statistics.median(v) for k, v in out.items()}
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import time
 from pathlib import Path
 
@@ -18,13 +19,13 @@ from threadpoolctl import threadpool_limits
 from tqdm import tqdm
 
 from datagen.pairs import ProtocolParams
-from datagen.shards import plan, shard_samples, shard_seed, write_shard
+from datagen.shards import plan, shard_samples, shard_seed, write_shard, write_tar
 from rocnet.config import ModelConfig
 from rocnet.io import JobError, atomic_write
 
 # Fault-injection hook for tests: when this variable names an existing folder, the first attempt
-# of each shard task leaves a marker there and kills its worker process (os._exit), as a lost
-# node would.
+# of each shard task leaves a marker there, writes half of its shard and SIGKILLs its own worker
+# process in the middle of the write, as a lost node would.
 FAIL_ONCE_ENV = "ROCNET_DATAGEN_FAIL_ONCE"
 
 
@@ -39,17 +40,20 @@ def _write_json(path: Path, data: dict) -> None:
 
 @ray.remote(max_retries=3, retry_exceptions=True)
 def shard_task(shapes, items, index: int, seed: int, out: str, params, cfg) -> dict:
-    fail_dir = os.environ.get(FAIL_ONCE_ENV)
-    if fail_dir and Path(fail_dir).is_dir():
-        marker = Path(fail_dir) / f"attempt-{index}"
-        if not marker.exists():
-            marker.touch()
-            os._exit(1)  # the worker dies mid-task: Ray must retry it elsewhere
     # One task per CPU: BLAS / OpenMP threads inside a task only contend with the other tasks
     # (a 768-point normal estimate is 12 ms single-threaded, 15 ms with two threads).
     with threadpool_limits(1):
         samples, skipped = shard_samples(shapes, items, index, seed, params, cfg)
     name = f"shard-{index:06d}.tar"
+    fail_dir = os.environ.get(FAIL_ONCE_ENV)
+    if fail_dir and Path(fail_dir).is_dir() and not out.startswith("pipe:"):
+        marker = Path(fail_dir) / f"attempt-{index}"
+        if not marker.exists():
+            marker.touch()
+            with atomic_write(Path(out) / name) as f:  # half a shard, then the worker dies
+                write_tar(f, samples[: max(1, len(samples) // 2)])
+                f.flush()
+                os.kill(os.getpid(), signal.SIGKILL)
     record = write_shard(out, name, samples)
     record.update(seed=shard_seed(seed, index), skipped=skipped)
     if not out.startswith("pipe:"):
@@ -121,5 +125,7 @@ def generate(
         "resumed_shards": len(shards) - len(todo),
     }
     if local:
+        for stale in Path(out).glob(".shard-*.tmp"):  # left by writers killed mid-write
+            stale.unlink(missing_ok=True)
         _write_json(Path(out) / "manifest.json", manifest)
     return manifest

@@ -112,7 +112,7 @@ def sha256_file(path: Path) -> str:
     return h.hexdigest()
 
 
-def _write_tar(fileobj, samples: list[dict]) -> None:
+def write_tar(fileobj, samples: list[dict]) -> None:
     import webdataset as wds
 
     # mtime=0 and fixed owner: two runs with the same config give byte-identical shards.
@@ -129,12 +129,12 @@ def write_shard(out: str, name: str, samples: list[dict]) -> dict:
         import io
 
         buf = io.BytesIO()
-        _write_tar(buf, samples)
+        write_tar(buf, samples)
         data = buf.getvalue()
         cmd = out[len("pipe:") :].format(name=name)
         subprocess.run(cmd, shell=True, input=data, check=True)
         return {"name": name, "count": len(samples), "sha256": hashlib.sha256(data).hexdigest()}
     path = Path(out) / name
     with atomic_write(path) as f:
-        _write_tar(f, samples)
+        write_tar(f, samples)
     return {"name": name, "count": len(samples), "sha256": sha256_file(path)}

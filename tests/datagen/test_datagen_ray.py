@@ -78,8 +78,11 @@ def test_same_config_same_bytes_and_a_rerun_skips_everything(local_ray, tmp_path
     assert again["resumed_shards"] == len(a["shards"]) and again["shards"] == a["shards"]
 
 
-def test_a_worker_killed_on_its_first_attempt_is_retried(local_ray, tmp_path):
-    local_ray.mkdir()  # arm the fault: each shard task's first attempt calls os._exit
+def test_a_worker_killed_while_writing_is_retried(local_ray, tmp_path):
+    """Every shard task's first attempt writes half its shard and SIGKILLs its worker; the run
+    completes with every shard, no partial or temporary file is left, and the bytes equal an
+    uninterrupted run's."""
+    local_ray.mkdir()  # arm the fault
     try:
         manifest = run(config(tmp_path / "out"), progress=False)
     finally:
@@ -92,6 +95,9 @@ def test_a_worker_killed_on_its_first_attempt_is_retried(local_ray, tmp_path):
     clean = run(config(tmp_path / "clean"), progress=False)
     assert [s["sha256"] for s in manifest["shards"]] == [s["sha256"] for s in clean["shards"]]
     assert not [p for p in (tmp_path / "out").iterdir() if p.name.startswith(".")]
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.tar")) == [
+        s["name"] for s in manifest["shards"]
+    ]
 
 
 def test_reader_skips_a_corrupt_shard_and_bad_samples(local_ray, tmp_path):
