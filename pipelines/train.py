@@ -188,7 +188,8 @@ class Tracker:
                 f"MLflow tracking server {uri!r} is unreachable ({type(e).__name__})"
             ) from None
         self.run = mlflow.start_run(run_id=run_id)
-        self.pending: list = list(pending or [])
+        now = int(time.time() * 1000)  # checkpoints of older versions kept (step, metrics)
+        self.pending = [tuple(e) if len(e) == 3 else (e[0], now, e[1]) for e in pending or []]
 
     @property
     def run_id(self) -> str:
