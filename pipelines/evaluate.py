@@ -30,6 +30,7 @@ import numpy as np
 
 from datagen.pairs import ALL_PROTOCOLS, ProtocolParams
 from pipelines.datagen import SourceConfig
+from pipelines.train import _flatten
 from rocnet.baselines import BaselineParams
 from rocnet.config import PoseConfig, config_hash, config_to_dict, load_config
 from rocnet.evaluation import (
@@ -426,7 +427,7 @@ def _log_run(cfg, uri, model_ref, table, out: Path, paths, data_hash, promoted, 
                  "model_version": str(model_ref.version or "")}  # fmt: skip
     with mlflow.start_run() as run:
         mlflow.set_tags(tags)
-        params = {k: v for k, v in _flat(config_to_dict(cfg)).items() if k != "model"}
+        params = {k: v for k, v in _flatten(config_to_dict(cfg)).items() if k != "model"}
         mlflow.log_params({k: str(v)[:500] for k, v in params.items()})
         metrics = {f"{p}/{m}/{k}": v for p, ms in table.items() for m, d in ms.items()
                    for k, v in d.items()}  # fmt: skip
@@ -443,16 +444,6 @@ def _log_run(cfg, uri, model_ref, table, out: Path, paths, data_hash, promoted, 
 
 def _metric_name(key: str) -> str:
     return "".join(c if c.isalnum() or c in "_-./ " else "_" for c in key)
-
-
-def _flat(d: dict, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
 
 
 def summary_table(table: dict) -> str:

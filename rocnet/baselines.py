@@ -72,16 +72,24 @@ def icp_point_to_point(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> n
     return np.asarray(result.transformation)
 
 
+def _featured(src: np.ndarray, tgt: np.ndarray, p: BaselineParams):
+    """Both clouds with normals (2 voxels) and their FPFH features (5 voxels); Open3D seeded."""
+    import open3d as o3d
+
+    o3d.utility.random.seed(p.seed)
+    a, b = _cloud(src, 2 * p.voxel), _cloud(tgt, 2 * p.voxel)
+    return a, b, fpfh(a, 5 * p.voxel), fpfh(b, 5 * p.voxel)
+
+
 def fpfh_ransac(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:
     """FPFH + mutual-filtered feature matching + Open3D RANSAC. -> (4, 4)."""
     import open3d as o3d
 
     reg = o3d.pipelines.registration
-    o3d.utility.random.seed(p.seed)
-    a, b = _cloud(src, 2 * p.voxel), _cloud(tgt, 2 * p.voxel)
+    a, b, fa, fb = _featured(src, tgt, p)
     dist = 1.5 * p.voxel
     result = reg.registration_ransac_based_on_feature_matching(
-        a, b, fpfh(a, 5 * p.voxel), fpfh(b, 5 * p.voxel), True, dist,
+        a, b, fa, fb, True, dist,
         reg.TransformationEstimationPointToPoint(False), 3,
         [reg.CorrespondenceCheckerBasedOnEdgeLength(0.9),
          reg.CorrespondenceCheckerBasedOnDistance(dist)],
@@ -95,12 +103,9 @@ def fpfh_fgr(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:
     import open3d as o3d
 
     reg = o3d.pipelines.registration
-    o3d.utility.random.seed(p.seed)
-    a, b = _cloud(src, 2 * p.voxel), _cloud(tgt, 2 * p.voxel)
+    a, b, fa, fb = _featured(src, tgt, p)
     option = reg.FastGlobalRegistrationOption(maximum_correspondence_distance=1.5 * p.voxel)
-    result = reg.registration_fgr_based_on_feature_matching(
-        a, b, fpfh(a, 5 * p.voxel), fpfh(b, 5 * p.voxel), option
-    )
+    result = reg.registration_fgr_based_on_feature_matching(a, b, fa, fb, option)
     return np.asarray(result.transformation)
 
 
