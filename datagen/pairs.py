@@ -16,6 +16,11 @@ under a radius.
 - ``low_overlap``: RPMNet's protocol: each cloud is cropped independently by a random plane
   through its centroid, keeping 70% of its points; with noise. Combine with independent sampling
   through ``low_overlap_independent``.
+- ``virtual_scan``: what two range scans of the object look like (``virtual_scan_pair``): each
+  cloud is the surface seen from one camera (hidden point removal), the cameras 20 to 120
+  degrees apart, each view sampled from its own half of the source points with a scanner's
+  density (falling with depth, thinning at grazing angles), noise along the view ray and a few
+  outliers; ground truth by mutual nearest neighbours.
 """
 
 from __future__ import annotations
@@ -24,12 +29,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
 
 from rocnet.geometry import apply_transform, random_pose
 
 PROTOCOLS = (
-    "clean", "partial", "partial_noise", "independent", "low_overlap", "low_overlap_independent",
-)  # fmt: skip
+    "clean",
+    "partial",
+    "partial_noise",
+    "independent",
+    "low_overlap",
+    "low_overlap_independent",
+    "virtual_scan",
+)
 
 
 # "real": a pair of real scans of one object with their true poses (``make_real_pair``).
@@ -46,6 +58,15 @@ class ProtocolParams:
     match_radius: float = 0.05  # ground truth by mutual nearest neighbour where nothing is shared
     max_angle_deg: float = 45.0  # ModelNet40 protocol
     max_translation: float = 0.5
+    # virtual_scan: two cameras looking at the object's centre from camera_distance radii, their
+    # directions view_angle_min..view_angle_max degrees apart (about 90% to 30% overlap).
+    view_angle_min: float = 20.0
+    view_angle_max: float = 120.0
+    camera_distance: tuple[float, ...] = (1.8, 3.5)  # in object radii, drawn per camera
+    scan_noise: float = 0.005  # sigma of the range noise along the view ray (radius units)
+    grazing_deg: float = 80.0  # surface seen more obliquely than this is not returned
+    outlier_ratio: float = 0.02  # share of a view replaced by points uniform in its bounds
+    min_overlap: float = 0.3  # camera pairs seeing less in common are drawn again (10 tries)
 
 
 @dataclass
@@ -100,6 +121,8 @@ def make_pair(
     p = params or ProtocolParams()
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown protocol {protocol!r}; known: {', '.join(PROTOCOLS)}")
+    if protocol == "virtual_scan":
+        return virtual_scan_pair(points, rng, p)
     independent = protocol in ("independent", "low_overlap_independent")
     need = 2 * p.num_points if independent else p.num_points
     if len(points) < need:
@@ -152,14 +175,131 @@ def make_real_pair(
     rng: np.random.Generator,
     num_points: int = 1024,
     match_radius_ratio: float = 0.02,
+    max_angle_deg: float = 0.0,
+    max_translation: float = 0.0,
 ) -> Pair:
-    """Two real scans with their poses (scan -> common frame): src from A, tgt from B, the true
-    transform inv(P_B) @ P_A, both subsampled to ``num_points``; ground truth by mutual nearest
-    neighbour under ``match_radius_ratio`` times the source's radius."""
-    transform = np.linalg.inv(pose_b) @ pose_a
+    """Two real scans with their poses (scan -> common frame): src from A, tgt from B moved by
+    a random pose (up to ``max_angle_deg`` per axis and ``max_translation`` times the source's
+    radius; none by default), the true transform ``T_random @ inv(P_B) @ P_A``, both subsampled
+    to ``num_points``; ground truth by mutual nearest neighbour under ``match_radius_ratio``
+    times the source's radius."""
     src = scan_a[rng.choice(len(scan_a), min(num_points, len(scan_a)), replace=False)]
     tgt = scan_b[rng.choice(len(scan_b), min(num_points, len(scan_b)), replace=False)]
-    radius = match_radius_ratio * np.linalg.norm(src - src.mean(0), axis=1).max()
-    corr = mutual_nearest(src, tgt, transform, radius)
-    meta = {"protocol": "real", "match_radius": float(radius)}
+    radius = np.linalg.norm(src - src.mean(0), axis=1).max()
+    moved = random_pose(rng, max_angle_deg, max_translation * radius)
+    tgt = apply_transform(tgt, moved)
+    transform = moved @ np.linalg.inv(pose_b) @ pose_a
+    corr = mutual_nearest(src, tgt, transform, match_radius_ratio * radius)
+    meta = {"protocol": "real", "match_radius": float(match_radius_ratio * radius)}
     return Pair(src=src, tgt=tgt, transform=transform, corr=corr, protocol="real", meta=meta)
+
+
+# -- virtual scans ------------------------------------------------------------------------------
+
+
+def _rotate_away(direction: np.ndarray, angle_deg: float, rng: np.random.Generator) -> np.ndarray:
+    """A unit vector ``angle_deg`` from ``direction``, about a random perpendicular axis."""
+    axis = np.cross(direction, _random_direction(rng))
+    axis /= np.linalg.norm(axis)
+    return Rotation.from_rotvec(np.deg2rad(angle_deg) * axis).apply(direction)
+
+
+def visible(points: np.ndarray, camera: np.ndarray) -> np.ndarray:
+    """Indices (sorted) of the points a camera at ``camera`` sees: Open3D's hidden point
+    removal (Katz et al. 2007) with the radius its documentation uses (100x the distance)."""
+    import open3d as o3d
+
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points.astype(np.float64)))
+    radius = 100.0 * np.linalg.norm(camera - points.mean(0))
+    _, index = cloud.hidden_point_removal(camera.astype(np.float64), radius)
+    return np.sort(np.asarray(index, dtype=np.int64))
+
+
+def surface_normals(points: np.ndarray, k: int = 16) -> np.ndarray:
+    """(P, 3) unoriented PCA normals of a dense sample, for incidence angles."""
+    import open3d as o3d
+
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points.astype(np.float64)))
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(k))
+    return np.asarray(cloud.normals)
+
+
+def scan_view(
+    points: np.ndarray,
+    normals: np.ndarray,
+    seen: np.ndarray,
+    camera: np.ndarray,
+    count: int,
+    rng: np.random.Generator,
+    p: ProtocolParams,
+) -> np.ndarray:
+    """``count`` returns of a range scanner at ``camera`` among the ``seen`` points: drawn with a
+    density that falls with the squared depth and with the cosine of the incidence angle (none
+    beyond ``grazing_deg``), moved by noise along the view ray, a share replaced by outliers."""
+    pts = points[seen]
+    ray = pts - camera
+    depth = np.linalg.norm(ray, axis=1)
+    ray /= depth[:, None]
+    cos = np.abs(np.einsum("ij,ij->i", ray, normals[seen]))
+    weight = np.where(cos > np.cos(np.deg2rad(p.grazing_deg)), cos / depth**2, 0.0)
+    if np.count_nonzero(weight) < count:
+        raise ValueError(f"a view sees {np.count_nonzero(weight)} points, {count} needed")
+    pick = rng.choice(len(pts), size=count, replace=False, p=weight / weight.sum())
+    noise = np.clip(rng.normal(0.0, p.scan_noise, count), -5 * p.scan_noise, 5 * p.scan_noise)
+    out = pts[pick] + noise[:, None] * ray[pick]
+    outliers = rng.random(count) < p.outlier_ratio
+    lo, hi = out.min(0), out.max(0)
+    out[outliers] = rng.uniform(lo, hi, size=(int(outliers.sum()), 3))
+    return out
+
+
+def virtual_scan_pair(points: np.ndarray, rng: np.random.Generator, p: ProtocolParams) -> Pair:
+    """Two virtual range scans of one object (``points``: a dense (P, 3) surface sample).
+
+    The object's points are split into two random halves, one per view, so no point of src
+    coincides with one of tgt (independent sampling, as two real scans). Each view keeps what
+    its camera sees of the whole sample (so the halves share one notion of visibility) and
+    draws ``num_points`` of its half from it (``scan_view``). Camera pairs that share less than
+    ``min_overlap`` are drawn again. ``meta["overlap"]`` is the share of the surface seen by
+    both cameras, |V1 & V2| / min(|V1|, |V2|) over the dense sample.
+    """
+    if len(points) < 4 * p.num_points:
+        raise ValueError(
+            f"shape has {len(points)} points, protocol virtual_scan needs {4 * p.num_points}"
+        )
+    points = np.asarray(points, dtype=np.float64)
+    centre = points.mean(0)
+    radius = np.linalg.norm(points - centre, axis=1).max()
+    normals = surface_normals(points)
+    half = rng.permutation(len(points)) < len(points) // 2  # True: src's half
+    for _ in range(10):
+        d1 = _random_direction(rng)
+        angle = rng.uniform(p.view_angle_min, p.view_angle_max)
+        d2 = _rotate_away(d1, angle, rng)
+        lo, hi = p.camera_distance
+        cams = [centre + radius * rng.uniform(lo, hi) * d for d in (d1, d2)]
+        seen = [visible(points, c) for c in cams]
+        overlap = len(np.intersect1d(*seen)) / max(1, min(len(s) for s in seen))
+        if overlap >= p.min_overlap:
+            break
+    else:
+        raise ValueError(f"no camera pair with overlap >= {p.min_overlap} in 10 draws")
+    views = [
+        scan_view(points, normals, s[half[s] == own], c, p.num_points, rng, p)
+        for s, c, own in zip(seen, cams, (True, False), strict=True)
+    ]
+    transform = random_pose(rng, p.max_angle_deg, p.max_translation)
+    src, tgt = views[0], apply_transform(views[1], transform)
+    corr = mutual_nearest(src, tgt, transform, p.match_radius * radius)
+    meta = {
+        "protocol": "virtual_scan",
+        "view_angle_deg": round(float(angle), 3),
+        "overlap": round(float(overlap), 4),
+        "cameras": [np.round(c, 6).tolist() for c in cams],
+        "scan_noise": p.scan_noise,
+        "outlier_ratio": p.outlier_ratio,
+        "match_radius": p.match_radius * float(radius),
+    }
+    return Pair(
+        src=src, tgt=tgt, transform=transform, corr=corr, protocol="virtual_scan", meta=meta
+    )

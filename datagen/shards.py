@@ -99,7 +99,16 @@ def real_pair(shapes: list[SourceShape], index: int, rng, params: ProtocolParams
     if a.pose is None or not others:
         raise ValueError("protocol real needs at least two scans with poses (e.g. source bunny)")
     b = others[0]
-    pair = make_real_pair(a.points, a.pose, b.points, b.pose, rng, params.num_points)
+    pair = make_real_pair(
+        a.points,
+        a.pose,
+        b.points,
+        b.pose,
+        rng,
+        params.num_points,
+        max_angle_deg=params.max_angle_deg,
+        max_translation=params.max_translation,
+    )
     pair.meta["partner"] = b.name
     return pair
 

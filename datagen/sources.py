@@ -209,7 +209,9 @@ def load_source(kind: str, path: str | None = None, split: str = "train", **opti
     if kind not in SOURCE_KINDS:
         raise ValueError(f"--source: unknown kind {kind!r}; known: {', '.join(SOURCE_KINDS)}")
     if kind == "generated":
-        return load_generated(options.get("count", 240), options.get("seed", 0))
+        return load_generated(
+            options.get("count", 240), options.get("seed", 0), options.get("points", 4096)
+        )
     if path is None or not Path(path).exists():
         raise ValueError(f"--source {kind}: path {path!r} does not exist")
     if kind == "modelnet_h5":

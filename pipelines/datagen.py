@@ -29,6 +29,7 @@ class SourceConfig:
     unseen_categories: bool = False  # DCP / PRNet: train on labels 0-19, test on 20-39
     count: int = 240  # generated shapes
     seed: int = 0  # generated shapes
+    points: int = 4096  # generated shapes: surface samples each (virtual scans want 16,384)
 
 
 @dataclass(frozen=True)
@@ -76,7 +77,9 @@ def run(cfg: DatagenConfig, progress: bool = True) -> dict:
 
     src = cfg.source
     check_output(cfg.out)
-    shapes, skipped = load_source(src.kind, src.path, src.split, count=src.count, seed=src.seed)
+    shapes, skipped = load_source(
+        src.kind, src.path, src.split, count=src.count, seed=src.seed, points=src.points
+    )
     if src.unseen_categories:
         shapes = unseen_categories(shapes, src.split)
     if not shapes:

@@ -129,7 +129,7 @@ def generated_pairs(cfg: EvalConfig) -> tuple[Iterator[EvalPair], dict]:
         raise ValueError(f"--data: {unknown} is neither a shard folder nor a protocol "
                          f"({', '.join(ALL_PROTOCOLS)})")  # fmt: skip
     s = cfg.source
-    shapes, _ = load_source(s.kind, s.path, s.split, count=s.count, seed=s.seed)
+    shapes, _ = load_source(s.kind, s.path, s.split, count=s.count, seed=s.seed, points=s.points)
     if s.unseen_categories:
         shapes = unseen_categories(shapes, s.split)
     if not shapes:

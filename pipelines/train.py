@@ -30,6 +30,7 @@ import torch
 import torch.distributed as dist
 from tqdm import tqdm
 
+from rocnet import precision
 from rocnet.config import (
     ModelConfig,
     PoseConfig,
@@ -71,6 +72,8 @@ class TrainConfig:
     experiment: str = "rocnet"
     model_name: str = "rocnet"
     register: bool = True
+    init_from: str | None = None  # fine-tune: start from this checkpoint's weights (same model)
+    precision: str = "auto"  # fp32 | bf16 | auto (rocnet.precision)
 
 
 def shard_urls(spec: str) -> tuple[list[str], dict | None]:
@@ -121,6 +124,16 @@ def total_steps(cfg: TrainConfig, manifest: dict | None, world: int) -> int:
     return max(1, math.ceil(cfg.epochs * manifest["num_samples"] / per_step))
 
 
+def init_weights(model: RoCNet, path: str, device: torch.device) -> None:
+    """Load a checkpoint's weights into ``model`` (fine-tuning); its model config must match."""
+    payload = load_checkpoint(path, map_location=device)
+    theirs = from_dict(ModelConfig, payload["model_config"], where=f"{path}:model_config")
+    if theirs != model.config:
+        raise ValueError(f"init_from {path}: its model config {config_to_dict(theirs)} differs "
+                         f"from this run's {config_to_dict(model.config)}")  # fmt: skip
+    model.load_state_dict(payload["model"])
+
+
 def inputs(batch: dict, device: torch.device) -> dict[str, torch.Tensor]:
     return {k: batch[k].to(device) for k in ("src", "tgt", "src_normals", "tgt_normals")}
 
@@ -140,7 +153,8 @@ def validate(model: RoCNet, urls: list[str], cfg: TrainConfig, device) -> dict[s
     model.eval()
     preds, truths, losses, estimates, poses = [], [], [], [], []
     for batch in itertools.islice(reader(urls, batch_size=1, normalize=True), cfg.val_batches):
-        out = model(**inputs(batch, device))
+        with precision.autocast(cfg.precision, device):
+            out = model(**inputs(batch, device))
         losses.append(gap_loss(out["log_assignment"], batch["gt"].to(device)).item())
         match = mutual_max(out["log_assignment"])[0][0].cpu().numpy()
         gt = batch["gt"][0, :-1].argmax(-1).numpy()
@@ -243,6 +257,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
     model = RoCNet(cfg.model).to(device).train()
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     start, run_id, pending = 0, None, None
+    if cfg.init_from and not (resume and ckpt_path.is_file()):
+        init_weights(model, cfg.init_from, device)
     if resume and ckpt_path.is_file():
         payload = load_checkpoint(ckpt_path, map_location=device)
         model.load_state_dict(payload["model"])
@@ -288,7 +304,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
                     world=world, seed=cfg.seed, stats=stats, normalize=True)  # fmt: skip
     consumed = start * cfg.grad_accum
     batches = take(itertools.islice(stream, consumed, None), (steps - start) * cfg.grad_accum)
-    autocast = torch.autocast("cuda", dtype=torch.bfloat16) if cuda else nullcontext()
+    autocast = precision.autocast(cfg.precision, device)
     t_last, samples = time.perf_counter(), 0
     bar = tqdm(total=steps, initial=start, desc="train", unit="step", disable=rank != 0,
                file=sys.stderr, mininterval=2.0)  # fmt: skip

@@ -30,6 +30,9 @@ class ModelConfig:
     layers: int = 6  # paper: L = 6 self/cross alternations
     dgcnn_k: int = 20  # DGCNN: k = 20 neighbours in feature space
     dgcnn_channels: tuple[int, ...] = (64, 64, 128, 256)  # DGCNN's EdgeConv widths
+    # "dynamic": the paper's kNN in feature space at every layer; "static": the xyz kNN graph
+    # in every layer (local descriptors; measured in docs/method.md).
+    dgcnn_graph: str = "dynamic"
     normal_radius: float = 0.3  # paper: r = 30 cm on unit-sphere objects
     normal_max_nn: int = 128  # paper: K_nn = 128
     # Eq. (2) feeds angle / (tau * 10000^(2i/d)). tau = 15 degrees, as GeoTransformer and the
@@ -47,6 +50,7 @@ class ModelConfig:
         _check(self.layers >= 1, "layers must be >= 1")
         _check(self.dgcnn_k >= 1 and len(self.dgcnn_channels) >= 1, "dgcnn_k, dgcnn_channels")
         _check(self.attention_mode in ("binned", "exact"), "attention_mode: binned or exact")
+        _check(self.dgcnn_graph in ("dynamic", "static"), "dgcnn_graph: dynamic or static")
         _check(self.angle_bins >= 2, "angle_bins must be >= 2")
         _check(self.sinkhorn_iters >= 1, "sinkhorn_iters must be >= 1")
         _check(self.normal_radius > 0 and self.normal_max_nn >= 3, "normal_radius/normal_max_nn")

@@ -9,6 +9,8 @@ from __future__ import annotations
 import torch
 from torch.utils.checkpoint import checkpoint
 
+CHECKPOINT_BYTES = 512 * 2**20  # Sinkhorn's saved tensors above this are checkpointed
+
 
 def _sinkhorn_steps(
     couplings: torch.Tensor,
@@ -34,9 +36,10 @@ def log_sinkhorn(
     N + M, so the transport plan times (N + M) has rows and columns summing to those marginals.
 
     Each iteration would keep two (B, N+1, M+1) tensors for backward: 100 iterations are the
-    largest memory cost of a training step. Under autograd the iterations therefore run in
-    checkpointed segments of ``checkpoint_every``: only the dual vectors (u, v) are kept between
-    segments, and a segment is recomputed during backward.
+    largest memory cost of a training step at large N. Where they would take more than
+    ``CHECKPOINT_BYTES``, the iterations under autograd run in checkpointed segments of
+    ``checkpoint_every``: only the dual vectors (u, v) are kept between segments, and a segment
+    is recomputed during backward.
     """
     b, n, m = scores.shape
     one = scores.new_tensor(1.0)
@@ -50,7 +53,15 @@ def log_sinkhorn(
     log_mu = torch.cat([norm.expand(n), (one * m).log()[None] + norm]).expand(b, -1)
     log_nu = torch.cat([norm.expand(m), (one * n).log()[None] + norm]).expand(b, -1)
     u, v = torch.zeros_like(log_mu), torch.zeros_like(log_nu)
-    if torch.is_grad_enabled() and couplings.requires_grad and checkpoint_every < iters:
+    # Checkpoint only where keeping every iteration would cost over CHECKPOINT_BYTES: below it,
+    # recomputing the segments in backward is a third of Sinkhorn's time for nothing.
+    kept = 2 * iters * couplings.numel() * couplings.element_size()
+    if (
+        torch.is_grad_enabled()
+        and couplings.requires_grad
+        and checkpoint_every < iters
+        and kept > CHECKPOINT_BYTES
+    ):
         done = 0
         while done < iters:
             steps = min(checkpoint_every, iters - done)

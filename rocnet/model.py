@@ -14,6 +14,7 @@ from rocnet.config import ModelConfig, config_to_dict, from_dict
 from rocnet.descriptor import DGCNN
 from rocnet.embedding import NormalAngleEmbedding, normal_angles
 from rocnet.matching import log_sinkhorn
+from rocnet.precision import full_precision
 
 
 class AttentionLayer(nn.Module):
@@ -49,7 +50,9 @@ class RoCNet(nn.Module):
     def __init__(self, config: ModelConfig | None = None):
         super().__init__()
         self.config = config = config or ModelConfig()
-        self.descriptor = DGCNN(config.dim, tuple(config.dgcnn_channels), config.dgcnn_k)
+        self.descriptor = DGCNN(
+            config.dim, tuple(config.dgcnn_channels), config.dgcnn_k, config.dgcnn_graph
+        )
         self.embedding = NormalAngleEmbedding(config.dim, config.angle_tau)
         self.layers = nn.ModuleList(
             AttentionLayer(config.dim, config.heads) for _ in range(config.layers)
@@ -58,12 +61,14 @@ class RoCNet(nn.Module):
         self.bin_score = nn.Parameter(torch.tensor(float(config.bin_score_init)))
 
     def _geometry(self, normals: torch.Tensor, mode: str) -> dict:
-        angles = normal_angles(normals)  # (B, N, N)
+        with full_precision(normals.device):  # angles and bins in fp32 (rocnet.precision)
+            angles = normal_angles(normals.float())  # (B, N, N)
+            bins = self.config.angle_bins
+            where = AngleBins.from_angles(angles, bins) if mode == "binned" else None
         if mode == "exact":
             return {"embedding": self.embedding(angles)}  # (B, N, N, D)
-        bins = self.config.angle_bins
-        table = self.embedding.table(bins, normals.device, normals.dtype)  # (K, D)
-        return {"table": table, "bins": AngleBins.from_angles(angles, bins)}
+        table = self.embedding.table(bins, normals.device, torch.float32)  # (K, D)
+        return {"table": table, "bins": where}
 
     def forward(
         self,
@@ -85,7 +90,10 @@ class RoCNet(nn.Module):
             x, y = layer(x, y, geo_x, geo_y)
         hx, hy = self.final_proj(x), self.final_proj(y)
         scores = torch.einsum("bnd,bmd->bnm", hx, hy) / math.sqrt(self.config.dim)
-        log_assignment = log_sinkhorn(scores, self.bin_score, self.config.sinkhorn_iters)
+        with full_precision(scores.device):  # log-domain Sinkhorn in fp32
+            log_assignment = log_sinkhorn(
+                scores.float(), self.bin_score.float(), self.config.sinkhorn_iters
+            )
         return {"log_assignment": log_assignment, "scores": scores}
 
     # -- checkpoints ---------------------------------------------------------------------------

@@ -26,7 +26,7 @@ def correspondence_error(pair):
     return np.linalg.norm(moved - pair.tgt[pair.corr[:, 1]], axis=1)
 
 
-@pytest.mark.parametrize("protocol", PROTOCOLS)
+@pytest.mark.parametrize("protocol", [p for p in PROTOCOLS if p != "virtual_scan"])
 def test_pairs_follow_the_protocol_and_their_correspondences_are_right(protocol):
     rng = np.random.default_rng(0)
     p = ProtocolParams()

@@ -1,0 +1,64 @@
+"""The precision policy, in one place: which matmuls run in bf16, and what stays fp32.
+
+``precision`` is ``"fp32"``, ``"bf16"`` or ``"auto"``. ``auto`` means bf16 autocast where the
+hardware multiplies bf16 natively (CUDA devices that support it; CPUs with AMX or AVX512-bf16,
+read from the CPU's flags) and fp32 elsewhere. Training, validation, ``register()``, the
+registry model and the evaluator all call ``autocast``.
+
+Under autocast the learned layers (DGCNN's convolutions, attention, MLPs) run in bf16. The
+geometry never does: the normal angles and their bins, the DGCNN kNN distances and the
+log-domain Sinkhorn run inside ``full_precision`` (autocast off, inputs cast to fp32), and PCA
+normals, RANSAC and Kabsch are numpy float64 outside the network. bf16 keeps 8 bits of
+mantissa: angles under about 3.6 degrees would become 0, and a bin index near 1,022 would round
+to 1,024 (past the table).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+from pathlib import Path
+
+import torch
+
+PRECISIONS = ("fp32", "bf16", "auto")
+
+
+@functools.cache
+def cpu_has_bf16() -> bool:
+    """True when this CPU multiplies bf16 natively (AMX or AVX512-bf16 in /proc/cpuinfo)."""
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:  # not Linux: no flags to read, so no assumption
+        return False
+    flags = next((ln.split(":", 1)[1].split() for ln in text.splitlines()
+                  if ln.startswith("flags")), [])  # fmt: skip
+    return "amx_bf16" in flags or "avx512_bf16" in flags
+
+
+def use_bf16(precision: str, device: torch.device | str) -> bool:
+    """Resolve ``precision`` for ``device``; ValueError for an unknown name, or for bf16 asked
+    on a device that cannot run it."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision: {precision!r} is not one of {', '.join(PRECISIONS)}")
+    device = torch.device(device)
+    if device.type == "cuda":
+        supported = torch.cuda.is_bf16_supported()
+    else:
+        supported = device.type == "cpu" and cpu_has_bf16()
+    if precision == "bf16" and not supported and device.type == "cuda":
+        raise ValueError(f"precision: bf16 asked, but {device} does not support it")
+    return precision == "bf16" or (precision == "auto" and supported)
+
+
+def autocast(precision: str, device: torch.device | str):
+    """The context that runs a forward pass at ``precision`` on ``device``."""
+    device = torch.device(device)
+    if not use_bf16(precision, device):
+        return contextlib.nullcontext()
+    return torch.autocast(device.type, dtype=torch.bfloat16)
+
+
+def full_precision(device: torch.device | str):
+    """Autocast off: what runs inside is fp32 (its inputs must be cast with ``.float()``)."""
+    return torch.autocast(torch.device(device).type, enabled=False)
