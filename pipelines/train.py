@@ -23,6 +23,7 @@ import sys
 import time
 from contextlib import nullcontext
 from dataclasses import dataclass, field
+from datetime import timedelta
 from pathlib import Path
 
 import numpy as np
@@ -124,14 +125,63 @@ def total_steps(cfg: TrainConfig, manifest: dict | None, world: int) -> int:
     return max(1, math.ceil(cfg.epochs * manifest["num_samples"] / per_step))
 
 
+# Seconds that forming the process group, and then any one collective, may take before the
+# rank fails (torchrun then restarts the group, or the job ends with one line). Launchers set it.
+TIMEOUT_ENV = "ROCNET_DIST_TIMEOUT"
+DEFAULT_TIMEOUT_S = 300.0
+
+
+def dist_timeout() -> timedelta:
+    raw = os.environ.get(TIMEOUT_ENV, str(DEFAULT_TIMEOUT_S))
+    try:
+        seconds = float(raw)
+    except ValueError:
+        raise ValueError(f"{TIMEOUT_ENV}={raw!r}: expected a number of seconds") from None
+    if seconds <= 0:
+        raise ValueError(f"{TIMEOUT_ENV}={raw!r}: must be > 0")
+    return timedelta(seconds=seconds)
+
+
+def join_process_group(backend: str) -> None:
+    """Join the torchrun (``env://``) process group, bounded by ``ROCNET_DIST_TIMEOUT``.
+
+    torchrun's agent shares one TCPStore with every round of workers and does not prefix its
+    keys by round. A group re-formed after an elastic restart would then read the first
+    round's keys (the dead workers' gloo addresses and barrier counts) and either connect to
+    ports nobody listens on or wait forever. Each restart therefore gets its own key prefix
+    (``TORCHELASTIC_RESTART_COUNT``), and the wait is bounded by the timeout."""
+    timeout = dist_timeout()
+    rank, world = int(os.environ["RANK"]), int(os.environ["WORLD_SIZE"])
+    attempt = os.environ.get("TORCHELASTIC_RESTART_COUNT", "0")
+    try:
+        store, rank, world = next(dist.rendezvous("env://", rank, world, timeout=timeout))
+        store.set_timeout(timeout)
+        store = dist.PrefixStore(f"rocnet/attempt-{attempt}", store)
+        dist.init_process_group(backend, store=store, rank=rank, world_size=world, timeout=timeout)
+    except (RuntimeError, dist.DistError) as e:
+        where = f"{os.environ.get('MASTER_ADDR')}:{os.environ.get('MASTER_PORT')}"
+        raise JobError(
+            f"rank {rank}: the process group of {world} ranks did not form within "
+            f"{timeout.total_seconds():g} s ({TIMEOUT_ENV}) at {where} ({type(e).__name__}: "
+            f"{str(e).splitlines()[0][:200]})"
+        ) from e
+
+
 def init_weights(model: RoCNet, path: str, device: torch.device) -> None:
-    """Load a checkpoint's weights into ``model`` (fine-tuning); its model config must match."""
+    """Load a checkpoint's weights into ``model`` (fine-tuning). The weights must fit this
+    run's model; settings that hold no weights (the DGCNN graph, Sinkhorn's iterations) may
+    differ, and the differences are printed."""
     payload = load_checkpoint(path, map_location=device)
-    theirs = from_dict(ModelConfig, payload["model_config"], where=f"{path}:model_config")
-    if theirs != model.config:
-        raise ValueError(f"init_from {path}: its model config {config_to_dict(theirs)} differs "
-                         f"from this run's {config_to_dict(model.config)}")  # fmt: skip
-    model.load_state_dict(payload["model"])
+    theirs = config_to_dict(from_dict(ModelConfig, payload["model_config"], where=path))
+    ours = config_to_dict(model.config)
+    try:
+        model.load_state_dict(payload["model"])
+    except RuntimeError as e:
+        raise ValueError(
+            f"init_from {path}: its weights do not fit this run's model ({str(e).splitlines()[0]})"
+        ) from None
+    changed = {k: (theirs[k], ours[k]) for k in ours if theirs[k] != ours[k]}
+    print(f"[init_from] {path}" + (f"; changed: {changed}" if changed else ""), file=sys.stderr)
 
 
 def inputs(batch: dict, device: torch.device) -> dict[str, torch.Tensor]:
@@ -238,7 +288,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
     cuda = torch.cuda.is_available()
     owns_group = "RANK" in os.environ and not dist.is_initialized()
     if owns_group:
-        dist.init_process_group(backend="nccl" if cuda else "gloo", init_method="env://")
+        join_process_group("nccl" if cuda else "gloo")
     distributed = dist.is_initialized()
     rank = dist.get_rank() if distributed else 0
     world = dist.get_world_size() if distributed else 1

@@ -68,7 +68,10 @@ class PoseConfig:
     icp: bool = False  # point-to-plane ICP refinement with Open3D (beyond the paper)
     icp_threshold: float = 0.05
     icp_iters: int = 30
-    num_points: int = 1024  # clouds larger than this are subsampled (farthest points) first
+    num_points: int = 1024  # clouds larger than this are subsampled (uniformly at random)
+    # ... after a voxel grid of this share of src's radius evens out a scanner's density
+    # (dense near the sensor, sparse far away); 0 turns it off. Both clouds use one voxel size.
+    voxel_ratio: float = 0.02
     normalize: bool = True  # scale both clouds by one factor so src fits the unit sphere
     seed: int = 0  # RANSAC and subsampling are deterministic for a given seed
 
@@ -79,6 +82,7 @@ class PoseConfig:
         _check(self.inlier_threshold > 0, "inlier_threshold must be > 0")
         _check(self.estimator in ("ransac", "svd"), "estimator: ransac or svd")
         _check(self.num_points >= 16, "num_points must be >= 16")
+        _check(self.voxel_ratio >= 0, "voxel_ratio must be >= 0")
 
 
 def _check(ok: bool, message: str) -> None:

@@ -42,6 +42,33 @@ class EvalPair:
     meta: dict = field(default_factory=dict)
 
 
+# A K_c match is an inlier when its src point, moved by the true pose, lands within this share
+# of the object's radius of its tgt point; the relative recalls scale translations the same way.
+INLIER_RATIO = 0.05
+RELATIVE_RECALLS = ((5.0, 0.05), (1.0, 0.01))  # (degrees, share of the object's radius)
+
+
+def object_radius(points: np.ndarray) -> float:
+    """The largest distance of a point from the centroid (1 for ModelNet40-scaled objects)."""
+    return float(np.linalg.norm(points - points.mean(0), axis=1).max())
+
+
+def inlier_ratio(pair: EvalPair, matches: np.ndarray, threshold: float) -> float:
+    """Share of the matches (K, 2) whose src point, under the true pose, lies within
+    ``threshold`` of its tgt point."""
+    moved = pair.src[matches[:, 0]] @ pair.pose[:3, :3].T + pair.pose[:3, 3]
+    return float(np.mean(np.linalg.norm(moved - pair.tgt[matches[:, 1]], axis=1) < threshold))
+
+
+def relative_recalls(group: list[dict]) -> dict[str, float]:
+    """Registration recall with the translation error measured in object radii, so that a
+    scan in metres is judged as a unit-sphere object is: keys ``recall_5deg_0.05r`` etc."""
+    rot = np.array([r["rot_err"] for r in group])
+    trans = np.array([r["trans_err"] / max(r.get("radius", 1.0), 1e-12) for r in group])
+    return {f"recall_{deg:g}deg_{dist:g}r": float(np.mean((rot < deg) & (trans < dist)))
+            for deg, dist in RELATIVE_RECALLS}  # fmt: skip
+
+
 def check_methods(methods) -> tuple[str, ...]:
     methods = tuple(methods)
     unknown = [m for m in methods if m not in METHODS]
@@ -108,12 +135,15 @@ def evaluate_pair(
         if not ok:
             transform = np.eye(4)
         rot, trans = pair_errors(transform[None], pair.pose[None])
+        radius = object_radius(pair.src)
         row = {
             "pair": pair.id, "protocol": pair.protocol, "method": method, "success": bool(ok),
             "reason": reason, "rot_err": float(rot[0]), "trans_err": float(trans[0]),
-            "seconds": seconds, "transform": transform.ravel().tolist(),
+            "seconds": seconds, "radius": radius, "transform": transform.ravel().tolist(),
             "pose": np.asarray(pair.pose).ravel().tolist(),
         }  # fmt: skip
+        if matches is not None and len(matches):
+            row["kc_inlier_ratio"] = inlier_ratio(pair, matches, INLIER_RATIO * radius)
         if matches is not None and len(pair.corr):
             gt = _gt_match(pair)
             pred = np.full(len(pair.src), -1)
@@ -150,6 +180,9 @@ def aggregate(rows: list[dict]) -> dict[str, dict[str, dict[str, float]]]:
         m["failures"] = float(sum(not r["success"] for r in group))
         m["pairs"] = float(len(group))
         m["seconds_median"] = float(np.median([r["seconds"] for r in group]))
+        m.update(relative_recalls(group))
+        if all("kc_inlier_ratio" in r for r in group):
+            m["kc_inlier_ratio"] = float(np.median([r["kc_inlier_ratio"] for r in group]))
         if all("match_correct" in r for r in group):
             m.update(_matching(group))
         out[protocol][method] = m

@@ -74,6 +74,51 @@ def log_sinkhorn(
     return couplings + u[:, :, None] + v[:, None, :] - norm
 
 
+def _couplings_and_marginals(scores: torch.Tensor, bin_score: torch.Tensor):
+    """(B, N, M) scores and the dustbin score -> couplings (B, N+1, M+1), log marginals
+    (B, N+1), (B, M+1) and the log normaliser, as ``log_sinkhorn`` defines them."""
+    b, n, m = scores.shape
+    one = scores.new_tensor(1.0)
+    bins_col = bin_score.to(scores.dtype).expand(b, n, 1)
+    bins_row = bin_score.to(scores.dtype).expand(b, 1, m)
+    corner = bin_score.to(scores.dtype).expand(b, 1, 1)
+    couplings = torch.cat(
+        [torch.cat([scores, bins_col], -1), torch.cat([bins_row, corner], -1)], 1
+    )  # (B, N+1, M+1)
+    norm = -(one * (n + m)).log()
+    log_mu = torch.cat([norm.expand(n), (one * m).log()[None] + norm]).expand(b, -1)
+    log_nu = torch.cat([norm.expand(m), (one * n).log()[None] + norm]).expand(b, -1)
+    return couplings, log_mu, log_nu, norm
+
+
+def sinkhorn(scores: torch.Tensor, bin_score: torch.Tensor, iters: int) -> torch.Tensor:
+    """The same iterations and result as ``log_sinkhorn``, computed with two kernels instead
+    of two log-sum-exps over (N+1) x (M+1) per iteration.
+
+    log sum_j exp(C_ij + v_j) = r_i + max(v) + log sum_j K_ij exp(v_j - max(v)), with
+    K = exp(C - r) for the row maxima r (and the same by columns): the exponentials are taken
+    once, each iteration is two matrix-vector products, every exponent is <= 0, and it runs in
+    float64, where a term would underflow only 708 nats below its row's largest. Under
+    autograd it keeps the two kernels and the (N + M) duals per iteration, not two
+    (N+1) x (M+1) tensors per iteration, so it needs no checkpointing. Inputs are cast to
+    float64 and the log-assignment comes back in the scores' dtype: (B, N+1, M+1).
+    """
+    couplings, log_mu, log_nu, norm = _couplings_and_marginals(scores.double(), bin_score)
+    row_max = couplings.amax(2).detach()  # (B, N+1)
+    col_max = couplings.amax(1).detach()  # (B, M+1)
+    k_row = (couplings - row_max[:, :, None]).exp()  # (B, N+1, M+1), entries in (0, 1]
+    k_col = (couplings - col_max[:, None, :]).exp()
+    u, v = torch.zeros_like(log_mu), torch.zeros_like(log_nu)
+    for _ in range(iters):
+        v_max = v.amax(1, keepdim=True).detach()
+        sums = torch.einsum("bnm,bm->bn", k_row, (v - v_max).exp())
+        u = log_mu - row_max - v_max - sums.log()
+        u_max = u.amax(1, keepdim=True).detach()
+        sums = torch.einsum("bnm,bn->bm", k_col, (u - u_max).exp())
+        v = log_nu - col_max - u_max - sums.log()
+    return (couplings + u[:, :, None] + v[:, None, :] - norm).to(scores.dtype)
+
+
 def gap_loss(log_assignment: torch.Tensor, gt: torch.Tensor, alpha: float = 0.5) -> torch.Tensor:
     """Gap loss of eq. (6), computed on the log-assignment itself (never log(exp(.))).
 

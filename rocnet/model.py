@@ -13,7 +13,7 @@ from rocnet.attention import AngleBins, CrossAttention, GeometricSelfAttention, 
 from rocnet.config import ModelConfig, config_to_dict, from_dict
 from rocnet.descriptor import DGCNN
 from rocnet.embedding import NormalAngleEmbedding, normal_angles
-from rocnet.matching import log_sinkhorn
+from rocnet.matching import sinkhorn
 from rocnet.precision import full_precision
 
 
@@ -90,10 +90,8 @@ class RoCNet(nn.Module):
             x, y = layer(x, y, geo_x, geo_y)
         hx, hy = self.final_proj(x), self.final_proj(y)
         scores = torch.einsum("bnd,bmd->bnm", hx, hy) / math.sqrt(self.config.dim)
-        with full_precision(scores.device):  # log-domain Sinkhorn in fp32
-            log_assignment = log_sinkhorn(
-                scores.float(), self.bin_score.float(), self.config.sinkhorn_iters
-            )
+        with full_precision(scores.device):  # Sinkhorn in float64 (rocnet.matching.sinkhorn)
+            log_assignment = sinkhorn(scores.float(), self.bin_score, self.config.sinkhorn_iters)
         return {"log_assignment": log_assignment, "scores": scores}
 
     # -- checkpoints ---------------------------------------------------------------------------

@@ -1,7 +1,7 @@
 """``register``: two point clouds in, a rigid transform out, with everything in between.
 
-subsample -> normalise -> PCA normals -> RoCNet -> mutual max -> top K_c -> RANSAC (or SVD)
--> optional ICP -> back to the input frames.
+voxel grid -> subsample -> normalise -> PCA normals -> RoCNet -> mutual max -> top K_c
+-> RANSAC (or SVD) -> optional ICP -> back to the input frames.
 """
 
 from __future__ import annotations
@@ -63,6 +63,26 @@ class RegistrationResult:
 def _subsample(n: int, size: int, rng: np.random.Generator) -> np.ndarray:
     """Indices of a uniform random subset (sorted), the sampling the training data uses."""
     return np.arange(n) if n <= size else np.sort(rng.choice(n, size=size, replace=False))
+
+
+def voxel_subset(points: np.ndarray, voxel: float, rng: np.random.Generator) -> np.ndarray:
+    """Indices (sorted) of one random point per occupied cell of a ``voxel`` grid: an even
+    density, whatever the scanner's (dense near it, sparse far away and at grazing angles)."""
+    order = rng.permutation(len(points))
+    keys = np.floor(points[order] / voxel).astype(np.int64)
+    _, first = np.unique(keys, axis=0, return_index=True)
+    return np.sort(order[first])
+
+
+def even_subsample(
+    points: np.ndarray, voxel: float, size: int, rng: np.random.Generator
+) -> np.ndarray:
+    """Indices of at most ``size`` points: a voxel grid first (when the cloud is larger than
+    ``size`` and ``voxel`` > 0), then a uniform random subset of what it kept."""
+    keep = np.arange(len(points))
+    if voxel > 0 and len(points) > size:
+        keep = voxel_subset(points, voxel, rng)
+    return keep[_subsample(len(keep), size, rng)]
 
 
 def normaliser(src: np.ndarray, tgt: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -201,8 +221,9 @@ def register(
 
     # 1. Subsample, normalise, PCA normals (eq. 1).
     rng = np.random.default_rng(pose.seed)
-    idx_s = _subsample(len(src), pose.num_points, rng)
-    idx_t = _subsample(len(tgt), pose.num_points, rng)
+    voxel = pose.voxel_ratio * float(np.linalg.norm(src - src.mean(0), axis=1).max())
+    idx_s = even_subsample(src, voxel, pose.num_points, rng)
+    idx_t = even_subsample(tgt, voxel, pose.num_points, rng)
     prep = prepare(src[idx_s], tgt[idx_t], cfg, pose.normalize)
     xs, xt = prep.src, prep.tgt
     timings["prepare"] = time.perf_counter() - t0

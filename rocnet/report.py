@@ -27,12 +27,16 @@ EXTRA_COLUMNS = (
     ("trans_err_median", "median t", "{:.4f}"),
     ("recall_1deg_0.01", "recall(1deg, 0.01)", "{:.2f}"),
     ("recall_5deg_0.05", "recall(5deg, 0.05)", "{:.2f}"),
+    ("recall_5deg_0.05r", "recall(5deg, 0.05r)", "{:.2f}"),
+    ("recall_1deg_0.01r", "recall(1deg, 0.01r)", "{:.2f}"),
+    ("kc_inlier_ratio", "K_c inliers", "{:.2f}"),
     ("match_precision", "match precision", "{:.2f}"),
     ("failures", "failures", "{:.0f}"),
     ("seconds_median", "ms / pair", "{:.0f}"),
 )
 CSV_FIELDS = ("pair", "protocol", "method", "success", "reason", "rot_err", "trans_err",
-              "seconds", "match_correct", "match_predicted", "match_true")  # fmt: skip
+              "seconds", "radius", "kc_inlier_ratio", "match_correct", "match_predicted",
+              "match_true")  # fmt: skip
 
 
 def markdown_table(methods: dict[str, dict[str, float]]) -> str:

@@ -3,8 +3,10 @@
 
 import json
 import os
+import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import mlflow
@@ -63,7 +65,7 @@ def write_config(root: Path, name: str, **overrides) -> Path:
     return path
 
 
-def train(root: Path, name: str, *extra: str, nproc: int = 2, timeout: int = 600, env=None):
+def train(root: Path, name: str, *extra: str, nproc: int = 2, timeout: int = 240, env=None):
     path = write_config(root, name)
     env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true", **(env or {})}
     env.pop("MLFLOW_TRACKING_URI", None)
@@ -342,3 +344,26 @@ def test_a_killed_rank_is_restarted_and_resumes_the_same_run_with_the_same_losse
     assert [r.info.run_id for r in runs] == [run_id]  # the restart did not open a second run
     np.testing.assert_allclose([got[s] for s in range(6, 12)], [ref[s] for s in range(6, 12)],
                                rtol=1e-4)  # fmt: skip
+
+
+def test_a_group_that_cannot_form_fails_within_its_timeout(data, tmp_path):
+    """Rank 0 of a two-rank group whose rank 1 never comes fails after ROCNET_DIST_TIMEOUT
+    seconds with one line naming the variable, instead of waiting out gloo's 30 minutes."""
+    path = write_config(data, "lonely", steps=2)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = {**os.environ, "RANK": "0", "LOCAL_RANK": "0", "WORLD_SIZE": "2",
+           "MASTER_ADDR": "127.0.0.1", "MASTER_PORT": str(port), "ROCNET_DIST_TIMEOUT": "5",
+           "MLFLOW_DISABLE_TELEMETRY": "true"}  # fmt: skip
+    script = Path(__file__).resolve().parents[2] / "pipelines" / "train.py"
+    t0 = time.monotonic()
+    r = subprocess.run([sys.executable, str(script), "--config", str(path)], capture_output=True,
+                       text=True, timeout=120, env=env, cwd=tmp_path)  # fmt: skip
+    elapsed = time.monotonic() - t0
+    assert r.returncode == 1, r.stderr[-2000:]
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith("train: failed: rank 0: the process group of 2 ranks did not form")
+    assert "within 5 s (ROCNET_DIST_TIMEOUT)" in last
+    assert elapsed < 60  # the 5 s bound plus start-up, not gloo's 30 minutes
+    assert not (data / "lonely").exists()  # nothing written

@@ -8,7 +8,7 @@ protocols:
   virtual_scan: 0.6
   partial_noise: 0.15
   low_overlap_independent: 0.25
-pairs_per_shape: 40
+pairs_per_shape: 32
 shard_size: 128
 seed: 400
 params:

@@ -12,10 +12,10 @@ model:
   dgcnn_channels: [64, 64, 128]
   dgcnn_graph: static
   sinkhorn_iters: 50
-steps: 7000
+steps: 9000
 lr: 5.0e-4
 warmup_steps: 200
-val_every: 500
+val_every: 1000
 val_batches: 71
 checkpoint_every: 250
 precision: fp32
