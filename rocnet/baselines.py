@@ -118,7 +118,6 @@ def classical_register(
 ) -> BaselineResult:
     """Register src (N, 3) onto tgt (M, 3) with one of BASELINES. ``pose`` holds the ICP
     refinement settings that ``fpfh_ransac_icp`` shares with RoCNet + ICP."""
-    from rocnet.normals import estimate_normals
     from rocnet.registration import icp_refine, normaliser
 
     if method not in BASELINES:
@@ -138,7 +137,7 @@ def classical_register(
     else:
         t = fpfh_ransac(xs, xt, p)
         if method == "fpfh_ransac_icp":
-            t = icp_refine(xs, xt, estimate_normals(xt), t, pose)
+            t = icp_refine(xs, xt, t, pose)
     if not np.all(np.isfinite(t)):
         return BaselineResult(np.eye(4), False, "non-finite transform")
     if method != "icp" and np.array_equal(t, np.eye(4)):  # Open3D's answer when nothing fits

@@ -66,14 +66,17 @@ class PoseConfig:
     refine: tuple[float, ...] = (0.6, 0.4)  # final refits at these fractions of the threshold
     estimator: str = "ransac"  # "ransac", or "svd" on all matches (paper's Table 7 ablation)
     icp: bool = False  # point-to-plane ICP refinement with Open3D (beyond the paper)
-    icp_threshold: float = 0.05
-    icp_iters: int = 30
+    icp_threshold: float = 0.05  # the first stage's correspondence distance (unit sphere) ...
+    icp_schedule: tuple[float, ...] = (1.0, 0.5, 0.25)  # ... times these, coarse to fine
+    icp_normal_radius: float = 0.1  # ICP's own local normals (Open3D's recipe: 2 x 0.05 voxel)
+    icp_iters: int = 30  # per stage, or until fitness and RMSE change by < 1e-6
     num_points: int = 1024  # clouds larger than this are subsampled (uniformly at random)
     # ... after a voxel grid of this share of src's radius evens out a scanner's density
     # (dense near the sensor, sparse far away); 0 turns it off. Both clouds use one voxel size.
     voxel_ratio: float = 0.02
     normalize: bool = True  # scale both clouds by one factor so src fits the unit sphere
     seed: int = 0  # RANSAC and subsampling are deterministic for a given seed
+    precision: str = "auto"  # fp32 | bf16 | auto: the network's autocast (rocnet.precision)
 
     def __post_init__(self) -> None:
         _check(self.top_k >= 3, "top_k must be >= 3")
@@ -83,6 +86,11 @@ class PoseConfig:
         _check(self.estimator in ("ransac", "svd"), "estimator: ransac or svd")
         _check(self.num_points >= 16, "num_points must be >= 16")
         _check(self.voxel_ratio >= 0, "voxel_ratio must be >= 0")
+        _check(
+            len(self.icp_schedule) >= 1 and all(f > 0 for f in self.icp_schedule),
+            "icp_schedule: one or more fractions > 0",
+        )
+        _check(self.precision in ("fp32", "bf16", "auto"), "precision: fp32, bf16 or auto")
 
 
 def _check(ok: bool, message: str) -> None:

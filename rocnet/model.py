@@ -89,9 +89,11 @@ class RoCNet(nn.Module):
         for layer in self.layers:
             x, y = layer(x, y, geo_x, geo_y)
         hx, hy = self.final_proj(x), self.final_proj(y)
-        scores = torch.einsum("bnd,bmd->bnm", hx, hy) / math.sqrt(self.config.dim)
-        with full_precision(scores.device):  # Sinkhorn in float64 (rocnet.matching.sinkhorn)
-            log_assignment = sinkhorn(scores.float(), self.bin_score, self.config.sinkhorn_iters)
+        with full_precision(hx.device):  # scores in fp32, Sinkhorn in float64 (matching.py)
+            scores = torch.einsum("bnd,bmd->bnm", hx.float(), hy.float()) / math.sqrt(
+                self.config.dim
+            )
+            log_assignment = sinkhorn(scores, self.bin_score, self.config.sinkhorn_iters)
         return {"log_assignment": log_assignment, "scores": scores}
 
     # -- checkpoints ---------------------------------------------------------------------------

@@ -1,16 +1,19 @@
 """The precision policy, in one place: which matmuls run in bf16, and what stays fp32.
 
-``precision`` is ``"fp32"``, ``"bf16"`` or ``"auto"``. ``auto`` means bf16 autocast where the
-hardware multiplies bf16 natively (CUDA devices that support it; CPUs with AMX or AVX512-bf16,
-read from the CPU's flags) and fp32 elsewhere. Training, validation, ``register()``, the
+``precision`` is ``"fp32"``, ``"bf16"`` or ``"auto"``. ``auto`` means bf16 autocast on CUDA
+devices that support it, and fp32 on CPUs: on the AMX / AVX512-bf16 Xeon these defaults were
+measured on, bf16 autocast made neither inference nor training of this model faster
+(docs/benchmarks.md: the casts cost what the faster matmuls save at these sizes). ``bf16``
+forces it on a CPU with native bf16 (AMX or AVX512-bf16, read from the CPU's flags) and is
+refused on one without, where it would be emulated. Training, validation, ``register()``, the
 registry model and the evaluator all call ``autocast``.
 
 Under autocast the learned layers (DGCNN's convolutions, attention, MLPs) run in bf16. The
-geometry never does: the normal angles and their bins, the DGCNN kNN distances and the
-log-domain Sinkhorn run inside ``full_precision`` (autocast off, inputs cast to fp32), and PCA
-normals, RANSAC and Kabsch are numpy float64 outside the network. bf16 keeps 8 bits of
-mantissa: angles under about 3.6 degrees would become 0, and a bin index near 1,022 would round
-to 1,024 (past the table).
+geometry never does: the normal angles and their bins, the DGCNN kNN distances and Sinkhorn
+(float64) run inside ``full_precision`` (autocast off, inputs cast up), and PCA normals, RANSAC
+and Kabsch are numpy float64 outside the network. bf16 keeps 8 bits of mantissa: angles under
+about 3.6 degrees would become 0, and a bin index near 1,022 would round to 1,024 (past the
+table: the crash this module fixed).
 """
 
 from __future__ import annotations
@@ -38,17 +41,16 @@ def cpu_has_bf16() -> bool:
 
 def use_bf16(precision: str, device: torch.device | str) -> bool:
     """Resolve ``precision`` for ``device``; ValueError for an unknown name, or for bf16 asked
-    on a device that cannot run it."""
+    on a device without native bf16."""
     if precision not in PRECISIONS:
         raise ValueError(f"precision: {precision!r} is not one of {', '.join(PRECISIONS)}")
     device = torch.device(device)
-    if device.type == "cuda":
-        supported = torch.cuda.is_bf16_supported()
-    else:
-        supported = device.type == "cpu" and cpu_has_bf16()
-    if precision == "bf16" and not supported and device.type == "cuda":
-        raise ValueError(f"precision: bf16 asked, but {device} does not support it")
-    return precision == "bf16" or (precision == "auto" and supported)
+    native = torch.cuda.is_bf16_supported() if device.type == "cuda" else cpu_has_bf16()
+    if precision == "bf16" and not native:
+        raise ValueError(f"precision: bf16 asked, but {device.type} has no native bf16 here")
+    if precision == "auto":
+        return device.type == "cuda" and native
+    return precision == "bf16"
 
 
 def autocast(precision: str, device: torch.device | str):

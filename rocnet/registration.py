@@ -20,6 +20,7 @@ from rocnet.io import validate_cloud
 from rocnet.matching import mutual_max
 from rocnet.model import RoCNet
 from rocnet.normals import estimate_normals
+from rocnet.precision import autocast
 from rocnet.ransac import ransac_pose, svd_pose
 
 
@@ -162,21 +163,42 @@ def select_matches(
     return rows, cols, score[rows]
 
 
-def icp_refine(src: np.ndarray, tgt: np.ndarray, tgt_normals: np.ndarray, init: np.ndarray, pose):
+def icp_refine(src: np.ndarray, tgt: np.ndarray, init: np.ndarray, pose: PoseConfig) -> np.ndarray:
+    """Point-to-plane ICP from ``init`` on whole clouds (normalised frame: src in the unit
+    sphere), the refinement every method here shares (RoCNet + ICP, FPFH + RANSAC + ICP).
+
+    Both clouds are thinned by the same voxel grid as ``register`` (``voxel_ratio``), the
+    target's normals are local (Open3D's PCA within ``icp_normal_radius``, 30 neighbours at most;
+    the network's wide r = 0.3 normals would smooth away the detail ICP aligns), and the
+    correspondence threshold shrinks over ``icp_schedule`` (fractions of ``icp_threshold``),
+    each stage until the fitness and RMSE change by less than 1e-6 or ``icp_iters``.
+    src (N, 3), tgt (M, 3), init (4, 4) -> (4, 4)."""
     import open3d as o3d
 
-    a = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(src))
-    b = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(tgt))
-    b.normals = o3d.utility.Vector3dVector(tgt_normals.astype(np.float64))
-    result = o3d.pipelines.registration.registration_icp(
-        a,
-        b,
-        pose.icp_threshold,
-        init,
-        o3d.pipelines.registration.TransformationEstimationPointToPlane(),
-        o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=pose.icp_iters),
+    reg = o3d.pipelines.registration
+    rng = np.random.default_rng(pose.seed)
+    if pose.voxel_ratio > 0:
+        src = src[voxel_subset(src, pose.voxel_ratio, rng)]
+        tgt = tgt[voxel_subset(tgt, pose.voxel_ratio, rng)]
+    a = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(src, np.float64)))
+    b = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(tgt, np.float64)))
+    b.estimate_normals(
+        o3d.geometry.KDTreeSearchParamHybrid(radius=pose.icp_normal_radius, max_nn=30)
     )
-    return np.asarray(result.transformation)
+    transform = np.asarray(init, np.float64)
+    for fraction in pose.icp_schedule:
+        result = reg.registration_icp(
+            a,
+            b,
+            pose.icp_threshold * fraction,
+            transform,
+            reg.TransformationEstimationPointToPlane(),
+            reg.ICPConvergenceCriteria(1e-6, 1e-6, pose.icp_iters),
+        )
+        if len(result.correspondence_set) < 3:  # nothing within this threshold: keep the last
+            break
+        transform = np.asarray(result.transformation)
+    return transform
 
 
 def register(
@@ -230,8 +252,9 @@ def register(
 
     # 2. The network, then mutual max and the K_c best matches.
     t = time.perf_counter()
-    with torch.inference_mode():
-        out = model(**prep.tensors(like=next(model.parameters())))
+    like = next(model.parameters())
+    with torch.inference_mode(), autocast(pose.precision, like.device):
+        out = model(**prep.tensors(like=like))
         rows, cols, scores = select_matches(out["log_assignment"], pose.top_k)
     timings["network"] = time.perf_counter() - t
 
@@ -246,7 +269,9 @@ def register(
     transform = est.transform
     if est.success and pose.icp:
         t = time.perf_counter()
-        transform = icp_refine(xs, xt, prep.tgt_normals, transform, pose)
+        # On the whole clouds (normalised), not the network's subsample.
+        whole_s, whole_t = apply_transform(src, prep.to_src), apply_transform(tgt, prep.to_tgt)
+        transform = icp_refine(whole_s, whole_t, transform, pose)
         timings["icp"] = time.perf_counter() - t
 
     # 4. Back to the input frames: T = N_tgt^-1 T' N_src (the scales cancel).

@@ -24,7 +24,8 @@ spec:
                 - {name: MLFLOW_TRACKING_URI, value: "http://mlflow.mlflow.svc:5000"}
                 - {name: MLFLOW_DISABLE_TELEMETRY, value: "true"}
                 - {name: OMP_NUM_THREADS, value: "8"}
-                - {name: NCCL_ASYNC_ERROR_HANDLING, value: "1"}
+                - {name: TORCH_NCCL_ASYNC_ERROR_HANDLING, value: "1"}
+                - {name: ROCNET_DIST_TIMEOUT, value: "600"}   # s to form the group / per collective
               resources:
                 limits: {nvidia.com/gpu: 8}
               volumeMounts:

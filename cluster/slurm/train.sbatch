@@ -14,7 +14,8 @@ shift
 export MLFLOW_TRACKING_URI=${MLFLOW_TRACKING_URI:?set the tracking server, e.g. http://mlflow.internal:5000}
 export MLFLOW_DISABLE_TELEMETRY=true RAY_USAGE_STATS_ENABLED=0
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-8}
-export NCCL_ASYNC_ERROR_HANDLING=1          # fail fast instead of hanging on a lost rank
+export TORCH_NCCL_ASYNC_ERROR_HANDLING=1    # fail fast instead of hanging on a lost rank
+export ROCNET_DIST_TIMEOUT=${ROCNET_DIST_TIMEOUT:-600}  # s to form the group / for one collective
 # export NCCL_SOCKET_IFNAME=ib0 NCCL_IB_HCA=mlx5   # site-specific interconnect settings
 HEAD=$(scontrol show hostnames "$SLURM_JOB_NODELIST" | head -n 1)
 srun --kill-on-bad-exit=1 python -m torch.distributed.run \

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The realistic validation suite of issue 14 and docs/model-card.md: one model against
+# FPFH + RANSAC (+ ICP) on the same pairs, per protocol, in one evaluator run each:
+#   - virtual scans of the ModelNet40 subset's test split and of unseen generated shapes,
+#   - low overlap with independent sampling, and partial + noise (the PRNet-style protocol),
+#   - the real bun000 <-> bun045 pair, both directions, 16 subsample and pose draws each.
+#   bash benchmarks/scan_suite.sh MODEL OUT_DIR [extra evaluate key=value ...]
+set -euo pipefail
+model=$1 out=$2; shift 2
+data=${ROCNET_DATA:-../shared/data}
+export RAY_USAGE_STATS_ENABLED=0 MLFLOW_DISABLE_TELEMETRY=true
+methods=(rocnet rocnet_icp fpfh_ransac fpfh_ransac_icp)
+rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/modelnet" \
+  --data virtual_scan,low_overlap_independent,partial_noise \
+  --source modelnet_resampled "$data/modelnet40_normal_resampled_subset" source.split=test \
+  pairs=29 track=false "$@"
+rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/generated" \
+  --data virtual_scan --source generated source.count=32 source.seed=7 source.points=16384 \
+  pairs=32 track=false "$@"
+rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/bunny" \
+  --data real --source bunny "$data/bunny" pairs=32 track=false "$@"
