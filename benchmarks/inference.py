@@ -1,11 +1,11 @@
-"""Full-model inference per pair at N = 768 with the paper config (d = 96, L = 6, binned
-attention, 100 Sinkhorn iterations), on this machine's CPU cores: ``register()`` end to end and
-its stages (subsample + normalise + PCA normals, network, RANSAC).
+"""``register()`` end to end per pair, by stage, against FPFH + RANSAC on the same pairs (issue 13):
+the shipped small model and the paper config (d = 96, L = 6, 100 Sinkhorn iterations), fp32 and
+bf16 autocast, N = 768 / 1024 / 2048 points per cloud, on this machine's CPU threads.
 
-The weights are untrained: timing does not depend on their values. The dustbin score is set low
-so that mutual matches exist and RANSAC runs its full 500 iterations on K_c = 256 matches.
+The paper config's weights are untrained (timing does not depend on their values; its dustbin
+score is set low so that mutual matches exist and RANSAC runs its full 500 iterations).
 
-    python benchmarks/inference.py [--points 768] [--pairs 10]
+    python benchmarks/inference.py [--pairs 5] [--points 768 1024 2048]
 """
 
 from __future__ import annotations
@@ -25,48 +25,60 @@ from common import machine, print_table  # noqa: E402
 from datagen.pairs import ProtocolParams, make_pair  # noqa: E402
 from datagen.shapes import make_shape  # noqa: E402
 from rocnet import ModelConfig, RoCNet, register  # noqa: E402
-from rocnet.normals import estimate_normals  # noqa: E402
+from rocnet.baselines import classical_register  # noqa: E402
+from rocnet.precision import cpu_has_bf16  # noqa: E402
+from rocnet.pretrained import load_pretrained  # noqa: E402
+
+
+def pairs_of(points: int, count: int) -> list:
+    rng = np.random.default_rng(0)
+    params = ProtocolParams(num_points=points * 4 // 3, partial_points=points)
+    return [
+        make_pair(make_shape(i % 24, seed=i, num_points=4 * points).points, "partial_noise",
+                  rng, params)
+        for i in range(count + 1)
+    ]  # fmt: skip
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--points", type=int, default=768)
-    ap.add_argument("--pairs", type=int, default=10)
+    ap.add_argument("--pairs", type=int, default=5)
+    ap.add_argument("--points", type=int, nargs="+", default=[768, 1024, 2048])
     args = ap.parse_args()
     torch.manual_seed(0)
-    model = RoCNet(ModelConfig()).eval()
+    paper = RoCNet(ModelConfig()).eval()
     with torch.no_grad():
-        model.bin_score.fill_(-10.0)
-    rng = np.random.default_rng(0)
-    stages: dict[str, list[float]] = {}
-    normals_1024 = []
-    full = args.points * 4 // 3
-    for i in range(args.pairs + 1):
-        shape = make_shape(i % 24, seed=i)
-        params = ProtocolParams(num_points=full, partial_points=args.points)
-        pair = make_pair(shape.points, "partial_noise", rng, params)
-        result = register(pair.src, pair.tgt, model)
-        pts = shape.points[:1024]
-        t = time.perf_counter()
-        estimate_normals(pts)
-        normals_1024.append(time.perf_counter() - t)
-        if i == 0:
-            continue  # warm-up
-        for k, v in result.timings.items():
-            stages.setdefault(k, []).append(v)
-    print(f"Machine: {machine()}\n")
-    print(
-        f"register() on partial + noise pairs of {args.points} points, paper config, "
-        f"median of {args.pairs} pairs:\n"
-    )
-    print_table(
-        ["stage", "median (ms)"],
-        [[k, f"{statistics.median(v) * 1000:.0f}"] for k, v in stages.items()],
-    )
-    print(
-        f"\nPCA normals of 1,024 points (r = 0.3, K_nn = 128): "
-        f"{statistics.median(normals_1024[1:]) * 1000:.1f} ms median"
-    )
+        paper.bin_score.fill_(-10.0)
+    models = {"small (shipped)": load_pretrained(), "paper": paper}
+    precisions = ["fp32", "bf16"] if cpu_has_bf16() else ["fp32"]
+    print(f"Machine: {machine()}; native bf16: {cpu_has_bf16()}\n")
+    rows = []
+    for n in args.points:
+        pairs = pairs_of(n, args.pairs)
+        fpfh = []
+        for i, pair in enumerate(pairs):
+            t = time.perf_counter()
+            classical_register(pair.src, pair.tgt, "fpfh_ransac")
+            if i:  # the first pair warms up
+                fpfh.append(time.perf_counter() - t)
+        fpfh_ms = statistics.median(fpfh) * 1000
+        rows.append([n, "FPFH + RANSAC", "-", "-", "-", "-", f"{fpfh_ms:.0f}", "1.00"])
+        for name, model in models.items():
+            for precision in precisions:
+                stages: dict[str, list[float]] = {}
+                for i, pair in enumerate(pairs):
+                    result = register(pair.src, pair.tgt, model, precision=precision,
+                                      num_points=n)  # fmt: skip
+                    for k, v in result.timings.items():
+                        if i:
+                            stages.setdefault(k, []).append(v * 1000)
+                med = {k: statistics.median(v) for k, v in stages.items()}
+                rows.append([n, name, precision, f"{med['prepare']:.0f}", f"{med['network']:.0f}",
+                             f"{med['pose']:.0f}", f"{med['total']:.0f}",
+                             f"{med['total'] / fpfh_ms:.2f}"])  # fmt: skip
+    print(f"Median of {args.pairs} partial + noise pairs per row (after one warm-up pair):\n")
+    print_table(["N", "method", "precision", "prepare (ms)", "network (ms)", "pose (ms)",
+                 "total (ms)", "total / FPFH + RANSAC"], rows)  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ methods=(rocnet rocnet_icp fpfh_ransac fpfh_ransac_icp)
 rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/modelnet" \
   --data virtual_scan,low_overlap_independent,partial_noise \
   --source modelnet_resampled "$data/modelnet40_normal_resampled_subset" source.split=test \
-  pairs=29 track=false "$@"
+  pairs=58 track=false "$@"
 rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/generated" \
   --data virtual_scan --source generated source.count=32 source.seed=7 source.points=16384 \
   pairs=32 track=false "$@"

@@ -216,3 +216,27 @@ def add(tar, name, data):
     info = tarfile.TarInfo(name)
     info.size = len(data)
     tar.addfile(info, io.BytesIO(data))
+
+
+def test_virtual_scans_mix_with_other_protocols_in_the_same_shards(local_ray, tmp_path):
+    from datagen.pairs import ProtocolParams
+
+    cfg = config(
+        tmp_path,
+        source=SourceConfig(kind="generated", count=6, points=8192),
+        protocols={"virtual_scan": 1.0, "partial_noise": 1.0},
+        params=ProtocolParams(num_points=256, partial_points=192),
+    )
+    manifest = run(cfg, progress=False)
+    batches = read_all(tmp_path)
+    assert len(batches) == manifest["num_samples"] >= 10
+    metas = [b["meta"][0] for b in batches]
+    assert {m["protocol"] for m in metas} == {"virtual_scan", "partial_noise"}
+    for b, meta in zip(batches, metas, strict=True):
+        if meta["protocol"] != "virtual_scan":
+            continue
+        assert 0.3 <= meta["overlap"] <= 1.0 and 20 <= meta["view_angle_deg"] <= 120
+        src, tgt, gt = b["src"][0].numpy(), b["tgt"][0].numpy(), b["gt"][0].numpy()
+        rows, cols = np.nonzero(gt[:-1, :-1])
+        moved = apply_transform(src[rows], b["pose"][0].numpy())
+        assert np.linalg.norm(moved - tgt[cols], axis=1).max() < meta["match_radius"]

@@ -367,3 +367,26 @@ def test_a_group_that_cannot_form_fails_within_its_timeout(data, tmp_path):
     assert "within 5 s (ROCNET_DIST_TIMEOUT)" in last
     assert elapsed < 60  # the 5 s bound plus start-up, not gloo's 30 minutes
     assert not (data / "lonely").exists()  # nothing written
+
+
+def test_fine_tuning_starts_from_the_given_weights_and_refuses_weights_that_do_not_fit(data):
+    from pipelines.train import TrainConfig
+    from pipelines.train import train as train_in_process
+    from rocnet.config import load_config
+    from rocnet.model import RoCNet, save_checkpoint
+
+    torch.manual_seed(5)
+    start = RoCNet(ModelConfig(**TINY_MODEL))
+    save_checkpoint(data / "start.pt", start)
+    # lr 0: the run must end exactly where it started, so it started from those weights.
+    path = write_config(data, "tuned", steps=2, lr=0.0, val_every=0, register=False,
+                        init_from=str(data / "start.pt"))  # fmt: skip
+    assert train_in_process(load_config(TrainConfig, path)) == 0
+    end = RoCNet.from_checkpoint(data / "tuned" / "checkpoints" / "last.pt")
+    for k, v in start.state_dict().items():
+        assert torch.equal(v, end.state_dict()[k]), k
+    other = RoCNet(ModelConfig(**{**TINY_MODEL, "dim": 64}))
+    save_checkpoint(data / "other.pt", other)
+    bad = write_config(data, "misfit", steps=2, init_from=str(data / "other.pt"), register=False)
+    with pytest.raises(ValueError, match="other.pt: its weights do not fit"):
+        train_in_process(load_config(TrainConfig, bad))
