@@ -280,14 +280,21 @@ def virtual_scan_pair(points: np.ndarray, rng: np.random.Generator, p: ProtocolP
         cams = [centre + radius * rng.uniform(lo, hi) * d for d in (d1, d2)]
         seen = [visible(points, c) for c in cams]
         overlap = len(np.intersect1d(*seen)) / max(1, min(len(s) for s in seen))
-        if overlap >= p.min_overlap:
-            break
+        if overlap < p.min_overlap:
+            continue
+        try:
+            views = [
+                scan_view(points, normals, s[half[s] == own], c, p.num_points, rng, p)
+                for s, c, own in zip(seen, cams, (True, False), strict=True)
+            ]
+        except ValueError:  # a camera that sees too little of its half: draw the pair again
+            continue
+        break
     else:
-        raise ValueError(f"no camera pair with overlap >= {p.min_overlap} in 10 draws")
-    views = [
-        scan_view(points, normals, s[half[s] == own], c, p.num_points, rng, p)
-        for s, c, own in zip(seen, cams, (True, False), strict=True)
-    ]
+        raise ValueError(
+            f"no camera pair with overlap >= {p.min_overlap} and {p.num_points} visible "
+            "points per view in 10 draws"
+        )
     transform = random_pose(rng, p.max_angle_deg, p.max_translation)
     src, tgt = views[0], apply_transform(views[1], transform)
     corr = mutual_nearest(src, tgt, transform, p.match_radius * radius)

@@ -16,6 +16,10 @@ from pipelines.datagen import DatagenConfig, SourceConfig, run
 from rocnet.data import ReadStats, reader, take
 from rocnet.geometry import apply_transform
 
+# Slow: a real local Ray and its worker processes.
+# `pytest -m 'not slow'` skips them for a quick loop.
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def local_ray(tmp_path_factory):

@@ -14,6 +14,10 @@ import pytest
 from pipelines.demo import DemoConfig
 from rocnet.config import ModelConfig, load_config
 
+# Slow: the whole job end to end: Ray datagen, torchrun, MLflow, the evaluator.
+# `pytest -m 'not slow'` skips them for a quick loop.
+pytestmark = pytest.mark.slow
+
 TINY = [
     "train_data.source.count=6", "train_data.pairs_per_shape=2", "train_data.shard_size=4",
     "train_data.params.num_points=128", "train_data.params.partial_points=96",

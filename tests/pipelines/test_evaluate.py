@@ -28,6 +28,10 @@ from rocnet.model import save_checkpoint
 from rocnet.registry import log_and_register, resolve
 from tests.helpers import TINY
 
+# Slow: a real local Ray with evaluator actors and MLflow runs.
+# `pytest -m 'not slow'` skips them for a quick loop.
+pytestmark = pytest.mark.slow
+
 SMALL = ProtocolParams(num_points=256, partial_points=192)
 
 

@@ -15,6 +15,10 @@ from rocnet.model import RoCNet, load_checkpoint, save_checkpoint
 from tests.helpers import TINY
 from tests.pipelines.test_train import TINY_MODEL, write_shards
 
+# Slow: real processes killed and restarted (Ray workers, torchrun ranks, MLflow).
+# `pytest -m 'not slow'` skips them for a quick loop.
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture
 def small_disk(tmp_path):

@@ -22,6 +22,10 @@ from datagen.sources import load_generated
 from rocnet.config import ModelConfig
 from rocnet.geometry import rotation_angle_deg
 
+# Slow: real torchrun launches (2 gloo ranks) and MLflow, each 10 to 90 s.
+# `pytest -m 'not slow'` skips them for a quick loop.
+pytestmark = pytest.mark.slow
+
 TINY_MODEL = {
     "dim": 32,
     "layers": 2,
