@@ -10,12 +10,17 @@ model=$1 out=$2; shift 2
 data=${ROCNET_DATA:-../shared/data}
 export RAY_USAGE_STATS_ENABLED=0 MLFLOW_DISABLE_TELEMETRY=true
 methods=(rocnet rocnet_icp fpfh_ransac fpfh_ransac_icp)
+# Virtual scans at 768 points per view (a 10,000-point shape's half seldom shows 1,024).
+rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/modelnet-scans" \
+  --data virtual_scan \
+  --source modelnet_resampled "$data/modelnet40_normal_resampled_subset" source.split=test \
+  pairs=58 params.num_points=768 track=false "$@"
+rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/generated-scans" \
+  --data virtual_scan --source generated source.count=32 source.seed=7 source.points=16384 \
+  pairs=32 params.num_points=768 track=false "$@"
 rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/modelnet" \
-  --data virtual_scan,low_overlap_independent,partial_noise \
+  --data low_overlap_independent,partial_noise \
   --source modelnet_resampled "$data/modelnet40_normal_resampled_subset" source.split=test \
   pairs=58 track=false "$@"
-rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/generated" \
-  --data virtual_scan --source generated source.count=32 source.seed=7 source.points=16384 \
-  pairs=32 track=false "$@"
 rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/bunny" \
   --data real --source bunny "$data/bunny" pairs=32 track=false "$@"

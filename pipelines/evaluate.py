@@ -137,15 +137,21 @@ def generated_pairs(cfg: EvalConfig) -> tuple[Iterator[EvalPair], dict]:
     manifest = {"config_hash": config_hash(s), "source": config_to_dict(s), "protocols": protocols,
                 "pairs": cfg.pairs, "seed": cfg.seed}  # fmt: skip
 
+    manifest["skipped_pairs"] = skipped = []
+
     def pairs():
         for k, protocol in enumerate(protocols):
             for i in range(cfg.pairs):
                 rng = np.random.default_rng([cfg.seed, k, i])
                 j = i % len(shapes)
-                if protocol == "real":
-                    pair = real_pair(shapes, j, rng, cfg.params)
-                else:
-                    pair = make_pair(shapes[j].points, protocol, rng, cfg.params)
+                try:
+                    if protocol == "real":
+                        pair = real_pair(shapes, j, rng, cfg.params)
+                    else:
+                        pair = make_pair(shapes[j].points, protocol, rng, cfg.params)
+                except ValueError as e:  # this shape cannot make this pair: recorded, skipped
+                    skipped.append([f"{protocol}:{shapes[j].name}:{i}", str(e)])
+                    continue
                 yield EvalPair(f"{protocol}:{shapes[j].name}:{i}", protocol, pair.src, pair.tgt,
                                pair.transform, pair.corr, pair.meta)  # fmt: skip
 
@@ -391,6 +397,10 @@ def evaluate(cfg: EvalConfig, progress: bool = True) -> dict:
         f"- methods: {', '.join(methods)}; K_c = {cfg.pose.top_k}, RANSAC "
         f"{cfg.pose.ransac_iters} iterations; failures count as the identity transform",
     ]
+    skipped = (manifest or {}).get("skipped_pairs") or []
+    if skipped:
+        header.append(f"- {len(skipped)} pairs could not be made and were skipped, e.g. "
+                      f"{skipped[0][0]}: {skipped[0][1]}")  # fmt: skip
     if cfg.promote:
         verdict = f"{'yes' if promoted else 'no'} ({why or 'not a registry model'})"
         header.append(f"- promotion to @{cfg.promote_alias}: {verdict}")

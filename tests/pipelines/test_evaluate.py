@@ -18,7 +18,7 @@ from datagen.shapes import make_shape
 from datagen.shards import pair_sample, write_shard
 from datagen.sources import SourceShape
 from pipelines.datagen import SourceConfig
-from pipelines.evaluate import KILL_ENV, EvalConfig, decide_promotion, evaluate
+from pipelines.evaluate import KILL_ENV, EvalConfig, decide_promotion, evaluate, generated_pairs
 from rocnet import RoCNet
 from rocnet.baselines import BASELINES, classical_register
 from rocnet.config import load_config
@@ -249,3 +249,14 @@ def test_cli_flags_and_trailing_overrides():
     assert cfg.methods == ("rocnet", "icp") and cfg.model == "m.pt"
     with pytest.raises(ValueError, match="KIND"):
         parse("--source", "a", "b", "c")
+
+
+def test_pairs_a_shape_cannot_make_are_skipped_and_reported_not_fatal():
+    source = SourceConfig(kind="generated", count=2, seed=3, points=4096)
+    cfg = EvalConfig(data="virtual_scan,partial_noise", pairs=2, source=source)
+    pairs, manifest = generated_pairs(cfg)
+    made = list(pairs)
+    assert [p.protocol for p in made].count("partial_noise") == 2
+    skipped = manifest["skipped_pairs"]
+    assert len(made) + len(skipped) == 4
+    assert all("virtual_scan" in name and "points" in why for name, why in skipped)
