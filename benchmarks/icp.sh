@@ -8,7 +8,7 @@ set -euo pipefail
 model=$1 out=$2; shift 2
 data=${ROCNET_DATA:-../shared/data}
 export RAY_USAGE_STATS_ENABLED=0 MLFLOW_DISABLE_TELEMETRY=true
-for schedule in "[1.0,0.5,0.25]" "[1.0]"; do
+for schedule in "[1.0]" "[1.0,0.5,0.25]"; do
   tag=$([ "$schedule" = "[1.0]" ] && echo single || echo schedule)
   rocnet evaluate --model "$model" --methods rocnet_icp fpfh_ransac_icp --out "$out/$tag-modelnet" \
     --data partial_noise --source modelnet_resampled "$data/modelnet40_normal_resampled_subset" \

@@ -66,9 +66,11 @@ class PoseConfig:
     refine: tuple[float, ...] = (0.6, 0.4)  # final refits at these fractions of the threshold
     estimator: str = "ransac"  # "ransac", or "svd" on all matches (paper's Table 7 ablation)
     icp: bool = False  # point-to-plane ICP refinement with Open3D (beyond the paper)
-    icp_threshold: float = 0.05  # the first stage's correspondence distance (unit sphere) ...
-    icp_schedule: tuple[float, ...] = (1.0, 0.5, 0.25)  # ... times these, coarse to fine
-    icp_normal_radius: float = 0.1  # ICP's own local normals (Open3D's recipe: 2 x 0.05 voxel)
+    icp_threshold: float = 0.05  # the correspondence distance (unit sphere) ...
+    # ... times these, stage by stage: (1.0, 0.5, 0.25) is coarse to fine. One stage by default:
+    # on noisy pairs the finer stages lost precision (docs/benchmarks.md, "ICP").
+    icp_schedule: tuple[float, ...] = (1.0,)
+    icp_normal_radius: float = 0.3  # the target's PCA normals for ICP (eq. 1's, r = 0.3)
     icp_iters: int = 30  # per stage, or until fitness and RMSE change by < 1e-6
     num_points: int = 1024  # clouds larger than this are subsampled (uniformly at random)
     # ... after a voxel grid of this share of src's radius evens out a scanner's density

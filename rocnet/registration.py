@@ -165,14 +165,13 @@ def select_matches(
 
 def icp_refine(src: np.ndarray, tgt: np.ndarray, init: np.ndarray, pose: PoseConfig) -> np.ndarray:
     """Point-to-plane ICP from ``init`` on whole clouds (normalised frame: src in the unit
-    sphere), the refinement every method here shares (RoCNet + ICP, FPFH + RANSAC + ICP).
+    sphere), the one refinement of every method here (RoCNet + ICP, FPFH + RANSAC + ICP).
 
-    Both clouds are thinned by the same voxel grid as ``register`` (``voxel_ratio``), the
-    target's normals are local (Open3D's PCA within ``icp_normal_radius``, 30 neighbours at most;
-    the network's wide r = 0.3 normals would smooth away the detail ICP aligns), and the
-    correspondence threshold shrinks over ``icp_schedule`` (fractions of ``icp_threshold``),
-    each stage until the fitness and RMSE change by less than 1e-6 or ``icp_iters``.
-    src (N, 3), tgt (M, 3), init (4, 4) -> (4, 4)."""
+    Both clouds are thinned by the voxel grid of ``register`` (``voxel_ratio``); the target's
+    normals are the PCA normals of eq. (1) within ``icp_normal_radius`` (128 neighbours at most);
+    the correspondence threshold runs through ``icp_schedule`` (fractions of ``icp_threshold``;
+    one stage by default), each stage until fitness and RMSE change by less than 1e-6 or
+    ``icp_iters``. src (N, 3), tgt (M, 3), init (4, 4) -> (4, 4)."""
     import open3d as o3d
 
     reg = o3d.pipelines.registration
@@ -182,9 +181,8 @@ def icp_refine(src: np.ndarray, tgt: np.ndarray, init: np.ndarray, pose: PoseCon
         tgt = tgt[voxel_subset(tgt, pose.voxel_ratio, rng)]
     a = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(src, np.float64)))
     b = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(tgt, np.float64)))
-    b.estimate_normals(
-        o3d.geometry.KDTreeSearchParamHybrid(radius=pose.icp_normal_radius, max_nn=30)
-    )
+    normals = estimate_normals(tgt, pose.icp_normal_radius, 128)
+    b.normals = o3d.utility.Vector3dVector(normals.astype(np.float64))
     transform = np.asarray(init, np.float64)
     for fraction in pose.icp_schedule:
         result = reg.registration_icp(
