@@ -1,5 +1,6 @@
 """The model card's comparison tables from runs of ``benchmarks/scan_suite.sh``: per protocol,
-each model's RoCNet rows and the classical rows (measured on the same pairs in the first run).
+the old model's RoCNet row (and its ICP row with ``--old-icp``), the new model's rows, and the
+classical rows measured beside the new model on the same pairs.
 
     python benchmarks/suite_table.py OLD_SUITE_DIR NEW_SUITE_DIR [--names v1 v2]
 """
@@ -34,16 +35,18 @@ def main() -> None:
     ap.add_argument("old", type=Path)
     ap.add_argument("new", type=Path)
     ap.add_argument("--names", nargs=2, default=["v1", "v2"])
+    ap.add_argument("--old-icp", action="store_true", help="also the old run's ICP rows")
     args = ap.parse_args()
     old, new = tables(args.old), tables(args.new)
     for key in new:
         print(f"\n**{key}**\n")
         print("| method | " + " | ".join(h for _, h, _ in COLUMNS) + " |")
         print("|---|" + "---:|" * len(COLUMNS))
-        rows = []
-        for name, t in zip(args.names, (old.get(key, {}), new[key]), strict=True):
-            rows += [(f"RoCNet {name}" + (" + ICP" if m == "rocnet_icp" else ""), t[m])
-                     for m in ("rocnet", "rocnet_icp") if m in t]  # fmt: skip
+        rows = [(f"RoCNet {args.names[0]}", old[key]["rocnet"])] if key in old else []
+        if args.old_icp and key in old:
+            rows.append((f"RoCNet {args.names[0]} + ICP", old[key]["rocnet_icp"]))
+        rows += [(f"RoCNet {args.names[1]}" + (" + ICP" if m == "rocnet_icp" else ""), new[key][m])
+                 for m in ("rocnet", "rocnet_icp") if m in new[key]]  # fmt: skip
         rows += [(label, new[key][m]) for m, label in (("fpfh_ransac", "FPFH + RANSAC"),
                  ("fpfh_ransac_icp", "FPFH + RANSAC + ICP")) if m in new[key]]  # fmt: skip
         for label, m in rows:
