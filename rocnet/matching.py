@@ -26,6 +26,23 @@ def _sinkhorn_steps(
     return u, v
 
 
+def _couplings_and_marginals(scores: torch.Tensor, bin_score: torch.Tensor):
+    """(B, N, M) scores and the dustbin score -> couplings (B, N+1, M+1), log marginals
+    (B, N+1), (B, M+1) and the log normaliser, as ``log_sinkhorn`` defines them."""
+    b, n, m = scores.shape
+    one = scores.new_tensor(1.0)
+    bins_col = bin_score.to(scores.dtype).expand(b, n, 1)
+    bins_row = bin_score.to(scores.dtype).expand(b, 1, m)
+    corner = bin_score.to(scores.dtype).expand(b, 1, 1)
+    couplings = torch.cat(
+        [torch.cat([scores, bins_col], -1), torch.cat([bins_row, corner], -1)], 1
+    )  # (B, N+1, M+1)
+    norm = -(one * (n + m)).log()
+    log_mu = torch.cat([norm.expand(n), (one * m).log()[None] + norm]).expand(b, -1)
+    log_nu = torch.cat([norm.expand(m), (one * n).log()[None] + norm]).expand(b, -1)
+    return couplings, log_mu, log_nu, norm
+
+
 def log_sinkhorn(
     scores: torch.Tensor, bin_score: torch.Tensor, iters: int, checkpoint_every: int = 10
 ) -> torch.Tensor:
@@ -41,17 +58,7 @@ def log_sinkhorn(
     ``checkpoint_every``: only the dual vectors (u, v) are kept between segments, and a segment
     is recomputed during backward.
     """
-    b, n, m = scores.shape
-    one = scores.new_tensor(1.0)
-    bins_col = bin_score.expand(b, n, 1)
-    bins_row = bin_score.expand(b, 1, m)
-    corner = bin_score.expand(b, 1, 1)
-    couplings = torch.cat(
-        [torch.cat([scores, bins_col], -1), torch.cat([bins_row, corner], -1)], 1
-    )  # (B, N+1, M+1)
-    norm = -(one * (n + m)).log()
-    log_mu = torch.cat([norm.expand(n), (one * m).log()[None] + norm]).expand(b, -1)
-    log_nu = torch.cat([norm.expand(m), (one * n).log()[None] + norm]).expand(b, -1)
+    couplings, log_mu, log_nu, norm = _couplings_and_marginals(scores, bin_score)
     u, v = torch.zeros_like(log_mu), torch.zeros_like(log_nu)
     # Checkpoint only where keeping every iteration would cost over CHECKPOINT_BYTES: below it,
     # recomputing the segments in backward is a third of Sinkhorn's time for nothing.
@@ -72,23 +79,6 @@ def log_sinkhorn(
     else:
         u, v = _sinkhorn_steps(couplings, u, v, log_mu, log_nu, iters)
     return couplings + u[:, :, None] + v[:, None, :] - norm
-
-
-def _couplings_and_marginals(scores: torch.Tensor, bin_score: torch.Tensor):
-    """(B, N, M) scores and the dustbin score -> couplings (B, N+1, M+1), log marginals
-    (B, N+1), (B, M+1) and the log normaliser, as ``log_sinkhorn`` defines them."""
-    b, n, m = scores.shape
-    one = scores.new_tensor(1.0)
-    bins_col = bin_score.to(scores.dtype).expand(b, n, 1)
-    bins_row = bin_score.to(scores.dtype).expand(b, 1, m)
-    corner = bin_score.to(scores.dtype).expand(b, 1, 1)
-    couplings = torch.cat(
-        [torch.cat([scores, bins_col], -1), torch.cat([bins_row, corner], -1)], 1
-    )  # (B, N+1, M+1)
-    norm = -(one * (n + m)).log()
-    log_mu = torch.cat([norm.expand(n), (one * m).log()[None] + norm]).expand(b, -1)
-    log_nu = torch.cat([norm.expand(m), (one * n).log()[None] + norm]).expand(b, -1)
-    return couplings, log_mu, log_nu, norm
 
 
 def sinkhorn(scores: torch.Tensor, bin_score: torch.Tensor, iters: int) -> torch.Tensor:
