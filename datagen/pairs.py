@@ -31,7 +31,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-from rocnet.geometry import apply_transform, random_pose
+from rocnet.geometry import apply_transform, object_radius, random_pose
 
 PROTOCOLS = (
     "clean",
@@ -185,7 +185,7 @@ def make_real_pair(
     times the source's radius."""
     src = scan_a[rng.choice(len(scan_a), min(num_points, len(scan_a)), replace=False)]
     tgt = scan_b[rng.choice(len(scan_b), min(num_points, len(scan_b)), replace=False)]
-    radius = np.linalg.norm(src - src.mean(0), axis=1).max()
+    radius = object_radius(src)
     moved = random_pose(rng, max_angle_deg, max_translation * radius)
     tgt = apply_transform(tgt, moved)
     transform = moved @ np.linalg.inv(pose_b) @ pose_a
@@ -269,7 +269,7 @@ def virtual_scan_pair(points: np.ndarray, rng: np.random.Generator, p: ProtocolP
         )
     points = np.asarray(points, dtype=np.float64)
     centre = points.mean(0)
-    radius = np.linalg.norm(points - centre, axis=1).max()
+    radius = object_radius(points)
     normals = surface_normals(points)
     half = rng.permutation(len(points)) < len(points) // 2  # True: src's half
     for _ in range(10):

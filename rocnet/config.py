@@ -68,7 +68,7 @@ class PoseConfig:
     icp: bool = False  # point-to-plane ICP refinement with Open3D (beyond the paper)
     icp_threshold: float = 0.05  # the correspondence distance (unit sphere) ...
     # ... times these, stage by stage: (1.0, 0.5, 0.25) is coarse to fine. One stage by default:
-    # on noisy pairs the finer stages lost precision (docs/benchmarks.md, "ICP").
+    # on noisy pairs the finer stages lost precision (docs/method.md, "ICP refinement").
     icp_schedule: tuple[float, ...] = (1.0,)
     icp_normal_radius: float = 0.3  # the target's PCA normals for ICP (eq. 1's, r = 0.3)
     icp_iters: int = 30  # per stage, or until fitness and RMSE change by < 1e-6

@@ -19,7 +19,8 @@ import numpy as np
 
 from rocnet.baselines import BASELINES, BaselineParams, classical_register
 from rocnet.config import PoseConfig
-from rocnet.metrics import pair_errors, registration_metrics
+from rocnet.geometry import object_radius
+from rocnet.metrics import match_inliers, pair_errors, registration_metrics
 
 # RoCNet with RANSAC (the paper), with SVD on all K_c matches (Table 7), refined by ICP; the
 # current champion, evaluated next to a candidate; and the oracle (ground-truth matches into
@@ -48,16 +49,10 @@ INLIER_RATIO = 0.05
 RELATIVE_RECALLS = ((5.0, 0.05), (1.0, 0.01))  # (degrees, share of the object's radius)
 
 
-def object_radius(points: np.ndarray) -> float:
-    """The largest distance of a point from the centroid (1 for ModelNet40-scaled objects)."""
-    return float(np.linalg.norm(points - points.mean(0), axis=1).max())
-
-
-def inlier_ratio(pair: EvalPair, matches: np.ndarray, threshold: float) -> float:
-    """Share of the matches (K, 2) whose src point, under the true pose, lies within
-    ``threshold`` of its tgt point."""
-    moved = pair.src[matches[:, 0]] @ pair.pose[:3, :3].T + pair.pose[:3, 3]
-    return float(np.mean(np.linalg.norm(moved - pair.tgt[matches[:, 1]], axis=1) < threshold))
+def inlier_ratio(pair: EvalPair, matches: np.ndarray, ratio: float = INLIER_RATIO) -> float:
+    """Share of the matches (K, 2) whose src point, under the true pose, lies within ``ratio``
+    times the object's radius of its tgt point."""
+    return float(np.mean(match_inliers(pair.src, pair.tgt, pair.pose, matches, ratio)))
 
 
 def relative_recalls(group: list[dict]) -> dict[str, float]:
@@ -135,15 +130,14 @@ def evaluate_pair(
         if not ok:
             transform = np.eye(4)
         rot, trans = pair_errors(transform[None], pair.pose[None])
-        radius = object_radius(pair.src)
         row = {
             "pair": pair.id, "protocol": pair.protocol, "method": method, "success": bool(ok),
             "reason": reason, "rot_err": float(rot[0]), "trans_err": float(trans[0]),
-            "seconds": seconds, "radius": radius, "transform": transform.ravel().tolist(),
-            "pose": np.asarray(pair.pose).ravel().tolist(),
+            "seconds": seconds, "radius": object_radius(pair.src),
+            "transform": transform.ravel().tolist(), "pose": np.asarray(pair.pose).ravel().tolist(),
         }  # fmt: skip
         if matches is not None and len(matches):
-            row["kc_inlier_ratio"] = inlier_ratio(pair, matches, INLIER_RATIO * radius)
+            row["kc_inlier_ratio"] = inlier_ratio(pair, matches)
         if matches is not None and len(pair.corr):
             gt = _gt_match(pair)
             pred = np.full(len(pair.src), -1)

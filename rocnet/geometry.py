@@ -45,6 +45,11 @@ def similarity(scale: float, translation: np.ndarray) -> np.ndarray:
     return out
 
 
+def object_radius(points: np.ndarray) -> float:
+    """The largest distance of a point from the centroid (1 for ModelNet40-scaled objects)."""
+    return float(np.linalg.norm(points - points.mean(0), axis=1).max())
+
+
 def random_pose(
     rng: np.random.Generator, max_angle_deg: float = 45.0, max_translation: float = 0.5
 ) -> np.ndarray:

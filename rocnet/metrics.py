@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from rocnet.geometry import rotation_angle_deg
+from rocnet.geometry import apply_transform, object_radius, rotation_angle_deg
 
 RECALL_THRESHOLDS = ((1.0, 0.01), (5.0, 0.05))  # (degrees, metres)
 
@@ -76,3 +76,12 @@ def matching_metrics(pred_match: np.ndarray, gt_match: np.ndarray) -> dict[str, 
         "recall": float(recall),
         "f1": float(f1),
     }
+
+
+def match_inliers(
+    src: np.ndarray, tgt: np.ndarray, pose: np.ndarray, matches: np.ndarray, ratio: float
+) -> np.ndarray:
+    """(K,) bool: which matches (K, 2) put their src point, moved by the true ``pose``, within
+    ``ratio`` times src's radius of their tgt point (the same share on any unit)."""
+    moved = apply_transform(src[matches[:, 0]], pose)
+    return np.linalg.norm(moved - tgt[matches[:, 1]], axis=1) < ratio * object_radius(src)

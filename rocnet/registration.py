@@ -15,7 +15,7 @@ import numpy as np
 import torch
 
 from rocnet.config import ModelConfig, PoseConfig
-from rocnet.geometry import apply_transform, compose, similarity
+from rocnet.geometry import apply_transform, compose, object_radius, similarity
 from rocnet.io import validate_cloud
 from rocnet.matching import mutual_max
 from rocnet.model import RoCNet
@@ -92,7 +92,7 @@ def normaliser(src: np.ndarray, tgt: np.ndarray) -> tuple[np.ndarray, np.ndarray
     the scale. A transform T' between the normalised clouds maps back to
     ``inv(N_tgt) @ T' @ N_src``, which is rigid because both maps share the scale."""
     cs, ct = src.mean(0), tgt.mean(0)
-    scale = 1.0 / max(np.linalg.norm(src - cs, axis=1).max(), 1e-12)
+    scale = 1.0 / max(object_radius(src), 1e-12)
     return similarity(scale, -cs), similarity(scale, -ct), scale
 
 
@@ -241,7 +241,7 @@ def register(
 
     # 1. Subsample, normalise, PCA normals (eq. 1).
     rng = np.random.default_rng(pose.seed)
-    voxel = pose.voxel_ratio * float(np.linalg.norm(src - src.mean(0), axis=1).max())
+    voxel = pose.voxel_ratio * object_radius(src)
     idx_s = even_subsample(src, voxel, pose.num_points, rng)
     idx_t = even_subsample(tgt, voxel, pose.num_points, rng)
     prep = prepare(src[idx_s], tgt[idx_t], cfg, pose.normalize)

@@ -103,16 +103,14 @@ def matches_figure(src, tgt, matches, pose, threshold: float, path: Path, title:
     """The paper's Fig. 3: src beside tgt, a line per match, green when the true pose takes the
     src point within ``threshold`` times src's radius of its match (0.05 on a unit-sphere
     object, the same fraction on a scan in metres), red otherwise."""
-    from rocnet.geometry import apply_transform
+    from rocnet.metrics import match_inliers
 
     plt = _plt()
     matches = np.asarray(matches, dtype=int).reshape(-1, 2)
     a = _view(src - src.mean(0))
     b = _view(tgt - tgt.mean(0))
     b[:, 0] += np.ptp(a[:, 0]) * 1.2 + 1e-9
-    radius = np.linalg.norm(src - src.mean(0), axis=1).max()
-    ok = np.linalg.norm(apply_transform(src[matches[:, 0]], pose) - tgt[matches[:, 1]], axis=1)
-    ok = ok < threshold * radius
+    ok = match_inliers(src, tgt, pose, matches, threshold)
     fig, ax = plt.subplots(figsize=(8, 4))
     ax.scatter(*a.T, s=2, c="0.6")
     ax.scatter(*b.T, s=2, c="0.6")

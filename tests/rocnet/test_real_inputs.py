@@ -9,7 +9,8 @@ from scipy.spatial import cKDTree
 
 from datagen.sources import load_bunny
 from rocnet import register
-from rocnet.evaluation import EvalPair, inlier_ratio, object_radius, relative_recalls
+from rocnet.evaluation import EvalPair, inlier_ratio, relative_recalls
+from rocnet.geometry import object_radius
 from rocnet.registration import _subsample, even_subsample, voxel_subset
 
 SHARED = Path(__file__).resolve().parents[3] / "shared" / "data"
@@ -65,10 +66,8 @@ def test_inlier_ratio_and_relative_recall_are_measured_in_object_radii():
     r = object_radius(src)
     right = np.stack([np.arange(50), np.arange(50)], 1)
     wrong = np.stack([np.arange(50), np.roll(np.arange(50), 7)], 1)
-    assert inlier_ratio(pair, right, 0.05 * r) == 1.0
-    assert inlier_ratio(pair, np.concatenate([right, wrong]), 0.05 * r) == pytest.approx(
-        0.5, abs=0.05
-    )
+    assert inlier_ratio(pair, right, 0.05) == 1.0
+    assert inlier_ratio(pair, np.concatenate([right, wrong]), 0.05) == pytest.approx(0.5, abs=0.05)
     rows = [{"rot_err": 0.5, "trans_err": 0.004 * r, "radius": r},
             {"rot_err": 3.0, "trans_err": 0.03 * r, "radius": r},
             {"rot_err": 3.0, "trans_err": 0.2 * r, "radius": r}]  # fmt: skip
