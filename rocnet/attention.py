@@ -23,16 +23,19 @@ from torch import nn
 
 @dataclass
 class AngleBins:
-    """Where each theta_ij falls in the table: lower bin (B, N, N) and its weight (B, N, N)."""
+    """Where each theta_ij falls in the table: lower and upper bin (B, N, N) and the upper's
+    weight (B, N, N). Computed once per cloud and shared by every layer and head."""
 
     index: torch.Tensor
+    upper: torch.Tensor
     weight: torch.Tensor
 
     @classmethod
     def from_angles(cls, angles: torch.Tensor, bins: int) -> AngleBins:
         pos = angles.clamp(0.0, math.pi) * ((bins - 1) / math.pi)
         index = pos.floor().clamp_(0, bins - 2)
-        return cls(index=index.long(), weight=pos - index)
+        lower = index.long()
+        return cls(index=lower, upper=lower + 1, weight=pos - index)
 
 
 class GeometricSelfAttention(nn.Module):
@@ -64,9 +67,8 @@ class GeometricSelfAttention(nn.Module):
         per_bin = torch.einsum("bhnd,khd->bhnk", q, r)  # (B, H, N, K)
         shape = (q.shape[0], self.heads, *bins.index.shape[1:])  # (B, H, N, N)
         below = per_bin.gather(-1, bins.index[:, None].expand(shape))  # views, no copies per head
-        above = per_bin.gather(-1, (bins.index + 1)[:, None].expand(shape))
-        w = bins.weight[:, None]
-        return below + w * (above - below)
+        above = per_bin.gather(-1, bins.upper[:, None].expand(shape))
+        return below.lerp_(above, bins.weight[:, None].expand(shape).to(below.dtype))
 
     def forward(
         self,
@@ -75,14 +77,23 @@ class GeometricSelfAttention(nn.Module):
         table: torch.Tensor | None = None,
         bins: AngleBins | None = None,
     ) -> torch.Tensor:
-        """x: (B, N, D); either ``embedding`` (exact) or ``table`` + ``bins`` -> (B, N, D)."""
+        """x: (B, N, D); either ``embedding`` (exact) or ``table`` + ``bins`` -> (B, N, D).
+
+        softmax((q_i . k_j + geo_ij) / sqrt(Dh)) v: without autograd, one fused
+        ``scaled_dot_product_attention`` with geo / sqrt(Dh) as its additive mask (no N x N
+        logits or probabilities are kept); under autograd the explicit form, whose backward is
+        the faster of the two on CPU (docs/benchmarks.md)."""
         q, k, v = self._split(self.q(x)), self._split(self.k(x)), self._split(self.v(x))
         if embedding is not None:
             geo = self.geometric_term_exact(q, embedding)
         else:
             geo = self.geometric_term_binned(q, table, bins)
-        logits = (torch.einsum("bhnd,bhmd->bhnm", q, k) + geo) / math.sqrt(self.head_dim)
-        out = torch.einsum("bhnm,bhmd->bhnd", logits.softmax(-1), v)
+        scale = 1.0 / math.sqrt(self.head_dim)
+        if torch.is_grad_enabled():
+            logits = torch.einsum("bhnd,bhmd->bhnm", q, k).add_(geo).mul_(scale)
+            out = torch.einsum("bhnm,bhmd->bhnd", logits.softmax(-1), v)
+        else:
+            out = F.scaled_dot_product_attention(q, k, v, attn_mask=geo.mul_(scale))
         return self.merge(out.transpose(1, 2).flatten(-2))
 
 

@@ -16,14 +16,16 @@ from rocnet.precision import full_precision
 
 
 def knn(x: torch.Tensor, k: int) -> torch.Tensor:
-    """x: (B, D, N) -> indices (B, N, k) of each point's k nearest neighbours (itself included).
-    The distances are fp32 whatever the autocast (rocnet.precision): bf16 would reorder them."""
+    """x: (B, D, N) -> indices (B, N, k) of each point's k nearest neighbours (itself included),
+    in no particular order. Row i ranks -|x_i - x_j|^2 = 2 x_i.x_j - |x_j|^2 - |x_i|^2, and
+    |x_i|^2 is the same along the row, so one fused product 2 x_i.x_j - |x_j|^2 ranks it. The
+    distances are fp32 whatever the autocast (rocnet.precision): bf16 would reorder them."""
     with full_precision(x.device):
         x = x.float()
-        inner = torch.einsum("bdn,bdm->bnm", x, x)
+        b, _, n = x.shape
         sq = (x * x).sum(1)  # (B, N)
-        neg_dist = 2 * inner - sq[:, :, None] - sq[:, None, :]  # (B, N, N), -|xi - xj|^2
-        return neg_dist.topk(k=min(k, x.shape[-1]), dim=-1).indices
+        rank = torch.baddbmm(-sq[:, None, :].expand(b, n, n), x.transpose(1, 2), x, alpha=2)
+        return rank.topk(k=min(k, n), dim=-1, sorted=False).indices
 
 
 def edge_features(x: torch.Tensor, k: int, idx: torch.Tensor | None = None) -> torch.Tensor:
@@ -39,7 +41,19 @@ def edge_features(x: torch.Tensor, k: int, idx: torch.Tensor | None = None) -> t
 
 
 class EdgeConv(nn.Module):
-    """h(x_i, x_j - x_i) by a shared MLP, then max over the k neighbours."""
+    """h(x_i, x_j - x_i) by a shared MLP (1x1 conv, GroupNorm, LeakyReLU), then max over the k
+    neighbours.
+
+    Computed without the (B, 2D, N, k) edge tensor. The 1x1 conv is linear, so
+    W [x_j - x_i, x_i] = a_j + c_i with a = W_1 x and c = (W_2 - W_1) x per point: two (N, D) x
+    (D, C) products instead of one over N k edges. GroupNorm and LeakyReLU are monotone in
+    each channel (increasing where the GroupNorm weight is >= 0, decreasing elsewhere), so the
+    max over the neighbours of the normalised edges is the normalised max (or min) of a_j over
+    them, plus c_i. The GroupNorm statistics over all N k edges come from sums: sum_k a_j (one
+    pass), sum_j deg_j a_j^2 with deg_j the times j is a neighbour, and c. Only the gathered
+    (B, N, k, C) neighbours of a are ever built. Equal to ``reference`` up to float rounding,
+    gradients included (tests/rocnet/test_descriptor.py).
+    """
 
     def __init__(self, in_dim: int, out_dim: int, k: int):
         super().__init__()
@@ -51,9 +65,39 @@ class EdgeConv(nn.Module):
             nn.LeakyReLU(0.2),
         )
 
+    def reference(self, x: torch.Tensor, idx: torch.Tensor | None = None) -> torch.Tensor:
+        """The textbook EdgeConv on the materialised edge tensor: (B, D_in, N) -> (B, D_out, N)."""
+        return self.mlp(edge_features(x, self.k, idx)).amax(dim=-1)
+
     def forward(self, x: torch.Tensor, idx: torch.Tensor | None = None) -> torch.Tensor:
         """x: (B, D_in, N), optional graph idx (B, N, k) -> (B, D_out, N)."""
-        return self.mlp(edge_features(x, self.k, idx)).amax(dim=-1)
+        conv, norm, act = self.mlp
+        idx = knn(x, self.k) if idx is None else idx  # (B, N, k)
+        b, d, n = x.shape
+        k = idx.shape[-1]
+        w = conv.weight[:, :, 0, 0]  # (C, 2D): [neighbour - centre, centre]
+        pts = x.transpose(1, 2)  # (B, N, D)
+        a = pts @ w[:, :d].T  # (B, N, C), the neighbour's part
+        c = pts @ (w[:, d:] - w[:, :d]).T  # (B, N, C), the centre's part
+        flat = (idx + torch.arange(b, device=x.device)[:, None, None] * n).reshape(-1)
+        nbrs = a.reshape(b * n, -1).index_select(0, flat).view(b, n, k, -1)  # (B, N, k, C): a_j
+        lo, hi = torch.aminmax(nbrs, dim=2)  # (B, N, C)
+        # GroupNorm statistics of the edges a_j + c_i over (channels of a group, N, k), in fp32.
+        deg = torch.zeros(b * n, device=x.device, dtype=a.dtype)
+        deg = deg.index_add_(0, flat, torch.ones_like(flat, dtype=a.dtype)).view(b, n, 1)
+        total = nbrs.sum(2).float()  # (B, N, C): sum_k a_j
+        af, cf = a.float(), c.float()
+        edge_sum = total.sum(1) + k * cf.sum(1)  # (B, C)
+        edge_sq = (deg * af * af).sum(1) + 2 * (cf * total).sum(1) + k * (cf * cf).sum(1)
+        groups = norm.num_groups
+        count = n * k * (edge_sum.shape[-1] // groups)
+        mean = edge_sum.view(b, groups, -1).sum(-1) / count  # (B, G)
+        var = (edge_sq.view(b, groups, -1).sum(-1) / count - mean * mean).clamp_min(0)
+        scale = norm.weight.view(groups, -1) * torch.rsqrt(var + norm.eps)[..., None]  # (B, G, C/G)
+        shift = norm.bias.view(groups, -1) - mean[..., None] * scale
+        scale, shift = scale.flatten(1)[:, None, :], shift.flatten(1)[:, None, :]  # (B, 1, C)
+        top = torch.where(scale >= 0, hi, lo) + c  # the max over k after the monotone map
+        return act(top * scale.to(top.dtype) + shift.to(top.dtype)).transpose(1, 2)
 
 
 class DGCNN(nn.Module):

@@ -13,12 +13,15 @@ import open3d as o3d
 
 
 def neighbourhoods(points: np.ndarray, radius: float, max_nn: int) -> tuple[np.ndarray, np.ndarray]:
-    """Hybrid radius search. points: (N, 3) -> indices (N, K) padded with -1, counts (N,)."""
+    """Hybrid radius search. points: (N, 3) -> indices (N, K) padded with -1, counts (N,);
+    K is the largest count (at most ``max_nn``)."""
     tensor = o3d.core.Tensor(np.ascontiguousarray(points, dtype=np.float64))
     nns = o3d.core.nns.NearestNeighborSearch(tensor)
     nns.hybrid_index(radius)
     indices, _, counts = nns.hybrid_search(tensor, radius, max_nn)
-    return indices.numpy().astype(np.int64), counts.numpy().astype(np.int64)
+    counts = counts.numpy().astype(np.int64)
+    width = max(int(counts.max(initial=0)), 1)  # the padding beyond the fullest is dropped
+    return indices.numpy()[:, :width].astype(np.int64), counts
 
 
 def estimate_normals(points: np.ndarray, radius: float = 0.3, max_nn: int = 128) -> np.ndarray:

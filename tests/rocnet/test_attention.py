@@ -56,3 +56,16 @@ def test_binned_attention_is_the_default_and_depends_on_the_normals():
         c = model(src, tgt, ns.flip(1), nt)["scores"]  # other angles, same points
     torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
     assert (a - c).abs().max() > 100 * (a - b).abs().max()
+
+
+def test_inference_path_equals_the_autograd_path():
+    """Without autograd the self-attention runs as one fused scaled_dot_product_attention with
+    the geometric term as its mask; it must give the outputs of the explicit form."""
+    torch.manual_seed(0)
+    model = RoCNet(ModelConfig(dim=32, layers=2, dgcnn_channels=(32, 32), sinkhorn_iters=10))
+    inputs = random_inputs(120, 90, seed=3)
+    for mode in ("binned", "exact"):
+        explicit = model(*inputs, mode=mode)["log_assignment"].detach()  # grad enabled
+        with torch.inference_mode():
+            fused = model(*inputs, mode=mode)["log_assignment"]
+        torch.testing.assert_close(fused, explicit, rtol=1e-4, atol=1e-4)

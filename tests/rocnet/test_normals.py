@@ -51,3 +51,18 @@ def test_normals_move_with_the_cloud():
 def test_isolated_points_get_finite_normals():
     pts = np.r_[sphere(200), [[5.0, 5.0, 5.0]]]
     assert np.isfinite(estimate_normals(pts)).all()
+
+
+def test_normals_equal_a_brute_force_pca_of_the_radius_neighbourhoods():
+    from rocnet.normals import neighbourhoods
+
+    pts = ellipsoid(600, seed=3)
+    idx, counts = neighbourhoods(pts, 0.3, 128)
+    assert idx.shape[1] == counts.max() <= 128  # no all-padding columns
+    got = estimate_normals(pts, radius=0.3, max_nn=128)
+    d = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
+    for i in range(0, 600, 37):
+        nbrs = pts[np.argsort(d[i])[: min(128, int((d[i] <= 0.3).sum()))]]
+        n = np.linalg.eigh(np.cov(nbrs.T, bias=True))[1][:, 0]
+        n = n if np.sum(n @ (pts[i] - nbrs).T) >= 0 else -n  # eq. (1)
+        np.testing.assert_allclose(got[i], n, atol=1e-4)
