@@ -5,7 +5,11 @@ bf16 autocast, N = 768 / 1024 / 2048 points per cloud, on this machine's CPU thr
 The paper config's weights are untrained (timing does not depend on their values; its dustbin
 score is set low so that mutual matches exist and RANSAC runs its full 500 iterations).
 
-    python benchmarks/inference.py [--pairs 5] [--points 768 1024 2048]
+Then the batching question of the evaluator (issue 13, item 4): the shipped model's network on
+B equal-size pairs in one batch against B calls of one pair, on one thread (an evaluator actor's
+budget), in pairs per second.
+
+    python benchmarks/inference.py [--pairs 5] [--points 768 1024 2048] [--batches 1 2 4]
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
-from common import machine, print_table  # noqa: E402
+from common import machine, median_time, print_table  # noqa: E402
 
 from datagen.pairs import ProtocolParams, make_pair  # noqa: E402
 from datagen.shapes import make_shape  # noqa: E402
@@ -28,6 +32,7 @@ from rocnet import ModelConfig, RoCNet, register  # noqa: E402
 from rocnet.baselines import classical_register  # noqa: E402
 from rocnet.precision import cpu_has_bf16  # noqa: E402
 from rocnet.pretrained import load_pretrained  # noqa: E402
+from rocnet.registration import prepare  # noqa: E402
 
 
 def pairs_of(points: int, count: int) -> list:
@@ -44,6 +49,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--pairs", type=int, default=5)
     ap.add_argument("--points", type=int, nargs="+", default=[768, 1024, 2048])
+    ap.add_argument("--batches", type=int, nargs="+", default=[1, 2, 4])
     args = ap.parse_args()
     torch.manual_seed(0)
     paper = RoCNet(ModelConfig()).eval()
@@ -79,6 +85,25 @@ def main() -> None:
     print(f"Median of {args.pairs} partial + noise pairs per row (after one warm-up pair):\n")
     print_table(["N", "method", "precision", "prepare (ms)", "network (ms)", "pose (ms)",
                  "total (ms)", "total / FPFH + RANSAC"], rows)  # fmt: skip
+    batching(models["small (shipped)"], pairs_of(768, max(args.batches)), args.batches)
+
+
+def batching(model: RoCNet, pairs: list, batches: list[int]) -> None:
+    """Network pairs per second, B pairs in one batch against B single calls, one thread."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    preps = [prepare(p.src, p.tgt, model.config).tensors() for p in pairs]
+    rows = []
+    with torch.inference_mode():
+        for b in batches:
+            batch = {k: torch.cat([x[k] for x in preps[:b]]) for k in preps[0]}
+            single = median_time(lambda b=b: [model(**x) for x in preps[:b]], repeat=5)
+            batched = median_time(lambda batch=batch: model(**batch), repeat=5)
+            rows.append([b, f"{b / single:.2f}", f"{b / batched:.2f}", f"{single / batched:.2f}"])
+    torch.set_num_threads(threads)
+    print("\nNetwork only, the shipped model at N = 768, 1 thread, median of 5:\n")
+    print_table(["pairs B", "B single calls (pairs/s)", "one batch of B (pairs/s)",
+                 "batched / single"], rows)  # fmt: skip
 
 
 if __name__ == "__main__":

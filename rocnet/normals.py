@@ -32,8 +32,8 @@ def estimate_normals(points: np.ndarray, radius: float = 0.3, max_nn: int = 128)
     """
     points = np.asarray(points, dtype=np.float64)
     idx, counts = neighbourhoods(points, radius, max_nn)
-    valid = (idx >= 0)[..., None]  # (N, K, 1); padding -1 gathers the last point, then masked
-    offsets = (np.take(points, idx, axis=0) - points[:, None]) * valid  # x_j - x_i: (N, K, 3)
+    idx = np.where(idx >= 0, idx, np.arange(len(points))[:, None])  # padding: the point itself,
+    offsets = np.take(points, idx, axis=0) - points[:, None]  # whose x_j - x_i is 0: (N, K, 3)
     n = np.maximum(counts, 1)[:, None].astype(np.float64)  # (N, 1)
     mean = offsets.sum(1) / n  # mean(S_i) - x_i: (N, 3)
     cov = offsets.swapaxes(1, 2) @ offsets / n[..., None] - mean[:, :, None] * mean[:, None, :]
