@@ -58,10 +58,27 @@ def atomic_write(path: str | Path) -> Iterator:
         raise
 
 
+def as_array(points):
+    """An Open3D point cloud or a torch tensor -> its points as numpy; anything else as is.
+    Duck-typed, so that neither library is imported here."""
+    kind = type(points).__module__ or ""
+    if kind.startswith("torch"):
+        return points.detach().cpu().numpy()
+    if kind.startswith("open3d"):
+        cloud = getattr(points, "point", None)  # open3d.t.geometry.PointCloud
+        if cloud is not None and not hasattr(points, "points"):
+            return cloud.positions.numpy() if "positions" in cloud else np.zeros((0, 3))
+        return np.asarray(points.points)  # open3d.geometry.PointCloud
+    return points
+
+
 def validate_cloud(points, name: str = "points", min_points: int = 3) -> np.ndarray:
-    """Check an (N, 3) cloud and return it as float64. ``name`` appears in every error."""
+    """Check an (N, 3) cloud and return it as float64. ``name`` appears in every error.
+
+    Takes what users hold: numpy arrays of any real dtype, nested lists, torch tensors (any
+    device, with or without grad) and Open3D point clouds (legacy and tensor API)."""
     try:
-        raw = np.asarray(points)
+        raw = np.asarray(as_array(points))
         if raw.dtype.kind == "c":
             raise ValueError("complex coordinates; expected real numbers")
         arr = raw.astype(np.float64)

@@ -4,6 +4,9 @@ loading a registered model unpickles nothing: the weights are a checkpoint artif
 
     predict({"src": (N, 3), "tgt": (M, 3)}) -> {"transform": (4, 4), "matches": (K, 2),
                                                  "scores": (K,), "success": (1,)}
+
+``src`` and ``tgt`` may be float32 or float64 arrays or nested lists (the logged signature is
+column-based, see ``rocnet.registry.signature``); a DataFrame of several rows is several pairs.
 """
 
 import mlflow
@@ -17,17 +20,34 @@ class RoCNetPyfunc(mlflow.pyfunc.PythonModel):
         self.model = RoCNet.from_checkpoint(context.artifacts["checkpoint"])
 
     def predict(self, context, model_input, params=None):
+        """One pair as a dict, or a DataFrame with one pair per row (what MLflow makes of a
+        dict under the column signature) -> a dict, or a list of dicts for several rows."""
+        import pandas as pd
+
         from rocnet.registration import register
 
-        if not isinstance(model_input, dict) or not {"src", "tgt"} <= set(model_input):
-            raise ValueError("predict expects a dict with 'src' (N, 3) and 'tgt' (M, 3)")
-        result = register(model_input["src"], model_input["tgt"], self.model)
-        return {
-            "transform": result.transform,
-            "matches": np.stack([result.src_indices, result.tgt_indices], 1),
-            "scores": result.scores,
-            "success": np.array([result.success]),
-        }
+        if isinstance(model_input, dict):
+            model_input = pd.DataFrame([model_input])
+        if not isinstance(model_input, pd.DataFrame) or not {"src", "tgt"} <= set(model_input):
+            raise ValueError("predict expects 'src' (N, 3) and 'tgt' (M, 3): a dict or rows")
+        out = []
+        for row in model_input.itertuples(index=False):
+            src, tgt = (np.asarray(_nested(getattr(row, k)), np.float64) for k in ("src", "tgt"))
+            result = register(src, tgt, self.model)
+            out.append({
+                "transform": result.transform,
+                "matches": np.stack([result.src_indices, result.tgt_indices], 1),
+                "scores": result.scores,
+                "success": np.array([result.success]),
+            })  # fmt: skip
+        return out[0] if len(out) == 1 else out
+
+
+def _nested(cell):
+    """A cell of the column signature: an (N, 3) array, or an array/list of N rows of 3."""
+    if isinstance(cell, np.ndarray) and cell.dtype == object:
+        return [list(r) for r in cell]
+    return cell
 
 
 mlflow.models.set_model(RoCNetPyfunc())

@@ -3,7 +3,8 @@ is pickled) that carries a checkpoint (state_dict + config) and registers pairs,
 versions and moving aliases. MLflow is imported only when used.
 
     model = mlflow.pyfunc.load_model("models:/rocnet@candidate")
-    model.predict({"src": a, "tgt": b})  # -> {"transform": (4, 4), "matches": (K, 2), ...}
+    model.predict({"src": a, "tgt": b})  # float32/float64 arrays or nested lists
+    # -> {"transform": (4, 4), "matches": (K, 2), "scores": (K,), "success": (1,)}
 """
 
 from __future__ import annotations
@@ -21,21 +22,35 @@ PIP_REQUIREMENTS = ("torch", "numpy", "scipy", "open3d", "mlflow")
 
 
 def signature():
+    """Column-based, so that MLflow accepts float32 and float64 arrays and nested lists for
+    ``src`` and ``tgt`` (an (N, 3) cloud each; float32 is upcast, integers are refused), one
+    pair per row. A TensorSpec would demand one exact dtype."""
     from mlflow.models import ModelSignature
-    from mlflow.types import Schema, TensorSpec
+    from mlflow.types import ColSpec, DataType, Schema
+    from mlflow.types.schema import Array
 
-    f64 = np.dtype("float64")
+    cloud = Array(Array(DataType.double))
     return ModelSignature(
-        inputs=Schema([TensorSpec(f64, (-1, 3), "src"), TensorSpec(f64, (-1, 3), "tgt")]),
+        inputs=Schema([ColSpec(cloud, "src"), ColSpec(cloud, "tgt")]),
         outputs=Schema(
             [
-                TensorSpec(f64, (4, 4), "transform"),
-                TensorSpec(np.dtype("int64"), (-1, 2), "matches"),
-                TensorSpec(np.dtype("float32"), (-1,), "scores"),
-                TensorSpec(np.dtype("bool"), (1,), "success"),
+                ColSpec(Array(Array(DataType.double)), "transform"),
+                ColSpec(Array(Array(DataType.long)), "matches"),
+                ColSpec(Array(DataType.float), "scores"),
+                ColSpec(DataType.boolean, "success"),
             ]
         ),
     )
+
+
+def input_example() -> dict:
+    """A small pair that the logged model registers when MLflow checks it: a ring of 64 points
+    and the same ring turned by 10 degrees, float32 as a PLY file gives them."""
+    angle = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+    src = np.stack([np.cos(angle), np.sin(angle), 0.3 * np.sin(3 * angle)], 1)
+    c, s = np.cos(np.radians(10)), np.sin(np.radians(10))
+    tgt = src @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]).T
+    return {"src": src.astype(np.float32), "tgt": tgt.astype(np.float32)}
 
 
 def pinned_requirements() -> list[str]:
@@ -52,7 +67,9 @@ def log_and_register(checkpoint: str | Path, name: str, alias: str = "candidate"
         name="model",
         python_model=str(Path(__file__).with_name("mlflow_model.py")),  # model from code
         artifacts={"checkpoint": str(checkpoint)},
+        code_paths=[str(Path(__file__).parent)],  # the rocnet package: self-contained
         signature=signature(),
+        input_example=input_example(),
         pip_requirements=pinned_requirements(),
         registered_model_name=name,
     )

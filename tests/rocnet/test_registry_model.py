@@ -1,0 +1,82 @@
+"""The registered pyfunc as a downstream team calls it: float32 (what a PLY gives), float64 and
+nested lists, one pair or several rows; and what a user of the registry can inspect."""
+
+import mlflow
+import numpy as np
+import open3d as o3d
+import pandas as pd
+import pytest
+import torch
+
+from datagen.pairs import make_pair
+from datagen.sources import load_generated
+from rocnet import register
+from rocnet.metrics import pair_errors
+from rocnet.registry import import_pretrained
+
+pytestmark = pytest.mark.slow  # logs and loads a real MLflow model (about 20 s)
+
+
+@pytest.fixture(scope="module")
+def registered(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("registry")
+    mlflow.set_tracking_uri(f"sqlite:///{folder / 'mlruns.db'}")
+    import_pretrained()
+    return mlflow.pyfunc.load_model("models:/rocnet-pretrained@pretrained")
+
+
+def pair(seed):
+    shape = load_generated(1, seed=seed)[0][0]
+    return make_pair(shape.points, "partial_noise", np.random.default_rng(seed))
+
+
+def test_predict_takes_float32_float64_and_nested_lists(registered):
+    p = pair(11)
+    inputs = {
+        "float64": {"src": p.src, "tgt": p.tgt},
+        "float32": {"src": p.src.astype(np.float32), "tgt": p.tgt.astype(np.float32)},
+        "lists": {"src": p.src.tolist(), "tgt": p.tgt.tolist()},
+    }
+    transforms = {}
+    for kind, x in inputs.items():
+        out = registered.predict(x)
+        assert out["transform"].shape == (4, 4), kind
+        assert out["success"][0], kind
+        rot, _ = pair_errors(out["transform"][None], p.transform[None])
+        assert rot[0] < 5.0, (kind, rot)
+        transforms[kind] = out["transform"]
+    np.testing.assert_allclose(transforms["lists"], transforms["float64"], atol=1e-9)
+    np.testing.assert_allclose(transforms["float32"], transforms["float64"], atol=1e-3)
+    with pytest.raises(mlflow.exceptions.MlflowException, match="int64"):
+        registered.predict({"src": (p.src * 100).astype(np.int64), "tgt": p.tgt})
+
+
+def test_several_rows_are_several_pairs(registered):
+    pairs = [pair(12), pair(13)]
+    rows = pd.DataFrame([{"src": q.src, "tgt": q.tgt} for q in pairs])
+    out = registered.predict(rows)
+    assert len(out) == 2
+    for q, o in zip(pairs, out, strict=True):  # each row is its own pair, in order
+        np.testing.assert_allclose(o["transform"], register(q.src, q.tgt).transform, atol=1e-9)
+
+
+def test_the_logged_model_says_what_it_takes_and_carries_its_code(registered):
+    info = registered.metadata
+    names = [c.name for c in info.get_input_schema().inputs]
+    assert names == ["src", "tgt"]
+    assert "array" in info.get_input_schema().to_json()
+    local = mlflow.artifacts.download_artifacts("models:/rocnet-pretrained@pretrained")
+    example = mlflow.models.Model.load(local).load_input_example(local)
+    assert np.asarray(example["src"]).shape[1] == 3
+    assert (__import__("pathlib").Path(local) / "code" / "rocnet" / "registration.py").is_file()
+
+
+def test_register_takes_open3d_clouds_and_torch_tensors():
+    p = pair(14)
+    ref = register(p.src, p.tgt).transform
+    legacy = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(p.src))
+    tensor_api = o3d.t.geometry.PointCloud(o3d.core.Tensor(p.tgt.astype(np.float32)))
+    got = register(legacy, tensor_api).transform
+    np.testing.assert_allclose(got, ref, atol=1e-3)
+    got = register(torch.tensor(p.src, requires_grad=True), torch.tensor(p.tgt)).transform
+    np.testing.assert_allclose(got, ref, atol=1e-9)
