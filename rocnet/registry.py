@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-PIP_REQUIREMENTS = ("torch", "numpy", "scipy", "open3d", "mlflow")
+PIP_REQUIREMENTS = ("torch", "numpy", "scipy", "open3d", "mlflow", "pyyaml")
 
 
 def signature():

@@ -80,3 +80,39 @@ def test_register_takes_open3d_clouds_and_torch_tensors():
     np.testing.assert_allclose(got, ref, atol=1e-3)
     got = register(torch.tensor(p.src, requires_grad=True), torch.tensor(p.tgt)).transform
     np.testing.assert_allclose(got, ref, atol=1e-9)
+
+
+def test_the_registered_model_loads_in_a_fresh_venv_with_only_its_requirements(tmp_path):
+    """What a downstream team does: a new virtual environment, ``pip install -r`` of the model's
+    own requirements.txt, nothing else (no rocnet), then load and predict float32 clouds."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlruns.db'}")
+    import_pretrained(name="fresh", alias="pretrained")
+    local = mlflow.artifacts.download_artifacts("models:/fresh@pretrained", dst_path=tmp_path)
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=120)
+    python = str(venv / "bin" / "python")
+    pip = subprocess.run(
+        [python, "-m", "pip", "install", "-q", "-r", str(Path(local) / "requirements.txt")],
+        capture_output=True, text=True, timeout=900,
+    )  # fmt: skip
+    assert pip.returncode == 0, pip.stderr[-2000:]
+    p = pair(11)
+    np.save(tmp_path / "a.npy", p.src.astype(np.float32))
+    np.save(tmp_path / "b.npy", p.tgt.astype(np.float32))
+    script = (
+        "import importlib.util, mlflow, numpy as np\n"
+        "assert importlib.util.find_spec('rocnet') is None, 'rocnet is installed'\n"
+        f"m = mlflow.pyfunc.load_model({local!r})\n"
+        "out = m.predict({'src': np.load('a.npy'), 'tgt': np.load('b.npy')})\n"
+        "np.save('transform.npy', out['transform'])\n"
+    )
+    env = {k: v for k, v in __import__("os").environ.items() if k != "PYTHONPATH"}
+    run = subprocess.run([python, "-c", script], capture_output=True, text=True, timeout=300,
+                         cwd=tmp_path, env=env)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    rot, _ = pair_errors(np.load(tmp_path / "transform.npy")[None], p.transform[None])
+    assert rot[0] < 5.0
