@@ -3,7 +3,8 @@ loading a registered model unpickles nothing: the weights are a checkpoint artif
 ``torch.load(weights_only=True)``. MLflow executes this file when it loads the model.
 
     predict({"src": (N, 3), "tgt": (M, 3)}) -> {"transform": (4, 4), "matches": (K, 2),
-                                                 "scores": (K,), "success": (1,)}
+                                                 "scores": (K,), "success": (1,),
+                                                 "fitness": (1,), "inlier_rmse": (1,)}
 
 ``src`` and ``tgt`` may be float32 or float64 arrays or nested lists (the logged signature is
 column-based, see ``rocnet.registry.signature``); a DataFrame of several rows is several pairs.
@@ -39,6 +40,8 @@ class RoCNetPyfunc(mlflow.pyfunc.PythonModel):
                 "matches": np.stack([result.src_indices, result.tgt_indices], 1),
                 "scores": result.scores,
                 "success": np.array([result.success]),
+                "fitness": np.array([result.fitness]),
+                "inlier_rmse": np.array([result.inlier_rmse]),
             })  # fmt: skip
         return out[0] if len(out) == 1 else out
 

@@ -37,6 +37,16 @@ class RegistrationResult:
     inliers: np.ndarray  # (K,) bool, the RANSAC inliers
     timings: dict[str, float] = field(default_factory=dict)  # seconds per stage
     scale: float = 1.0  # the normalisation factor that was applied to both clouds
+    # Quality of the final transform, as Open3D's evaluate_registration defines it, on the whole
+    # clouds (voxel grid of ``voxel_ratio``) at ``inlier_threshold`` (unit-sphere frame):
+    fitness: float = 0.0  # share of src points with a tgt point within the threshold
+    inlier_rmse: float = 0.0  # RMS distance of those pairs, in the input's units
+    threshold: float = 0.0  # that threshold in the input's units
+
+    @property
+    def match_inlier_ratio(self) -> float:
+        """Share of the K_c matches that RANSAC kept as inliers."""
+        return float(self.inliers.mean()) if len(self.inliers) else 0.0
 
     @property
     def num_matches(self) -> int:
@@ -58,6 +68,10 @@ class RegistrationResult:
             "scores": self.scores.round(6).tolist(),
             "timings": {k: round(v, 6) for k, v in self.timings.items()},
             "scale": self.scale,
+            "fitness": round(self.fitness, 6),
+            "inlier_rmse": self.inlier_rmse,
+            "threshold": self.threshold,
+            "match_inlier_ratio": round(self.match_inlier_ratio, 6),
         }
 
 
@@ -163,6 +177,31 @@ def select_matches(
     return rows, cols, score[rows]
 
 
+def _whole_clouds(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig):
+    """Both whole clouds (normalised frame) thinned by the voxel grid of ``voxel_ratio``, as
+    Open3D point clouds: what ICP and the quality measures work on."""
+    import open3d as o3d
+
+    rng = np.random.default_rng(pose.seed)
+    if pose.voxel_ratio > 0:
+        src = src[voxel_subset(src, pose.voxel_ratio, rng)]
+        tgt = tgt[voxel_subset(tgt, pose.voxel_ratio, rng)]
+    return tuple(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(c, np.float64)))
+                 for c in (src, tgt))  # fmt: skip
+
+
+def quality(src: np.ndarray, tgt: np.ndarray, transform: np.ndarray, pose: PoseConfig):
+    """Open3D's fitness and inlier RMSE of ``transform`` at ``inlier_threshold`` on the whole
+    clouds (normalised frame, voxel grid of ``voxel_ratio``) -> (fitness, inlier_rmse)."""
+    import open3d as o3d
+
+    a, b = _whole_clouds(src, tgt, pose)
+    result = o3d.pipelines.registration.evaluate_registration(
+        a, b, pose.inlier_threshold, np.asarray(transform, np.float64)
+    )
+    return float(result.fitness), float(result.inlier_rmse)
+
+
 def icp_refine(src: np.ndarray, tgt: np.ndarray, init: np.ndarray, pose: PoseConfig) -> np.ndarray:
     """Point-to-plane ICP from ``init`` on whole clouds (normalised frame: src in the unit
     sphere), the one refinement of every method here (RoCNet + ICP, FPFH + RANSAC + ICP).
@@ -175,12 +214,8 @@ def icp_refine(src: np.ndarray, tgt: np.ndarray, init: np.ndarray, pose: PoseCon
     import open3d as o3d
 
     reg = o3d.pipelines.registration
-    rng = np.random.default_rng(pose.seed)
-    if pose.voxel_ratio > 0:
-        src = src[voxel_subset(src, pose.voxel_ratio, rng)]
-        tgt = tgt[voxel_subset(tgt, pose.voxel_ratio, rng)]
-    a = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(src, np.float64)))
-    b = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(tgt, np.float64)))
+    a, b = _whole_clouds(src, tgt, pose)
+    tgt = np.asarray(b.points)
     normals = estimate_normals(tgt, pose.icp_normal_radius, 128)
     b.normals = o3d.utility.Vector3dVector(normals.astype(np.float64))
     transform = np.asarray(init, np.float64)
@@ -265,12 +300,15 @@ def register(
         est = svd_pose(xs[rows], xt[cols])
     timings["pose"] = time.perf_counter() - t
     transform = est.transform
+    # ICP and the quality measures work on the whole clouds (normalised), not the subsample.
+    whole_s, whole_t = apply_transform(src, prep.to_src), apply_transform(tgt, prep.to_tgt)
     if est.success and pose.icp:
         t = time.perf_counter()
-        # On the whole clouds (normalised), not the network's subsample.
-        whole_s, whole_t = apply_transform(src, prep.to_src), apply_transform(tgt, prep.to_tgt)
         transform = icp_refine(whole_s, whole_t, transform, pose)
         timings["icp"] = time.perf_counter() - t
+    t = time.perf_counter()
+    fitness, rmse = quality(whole_s, whole_t, transform, pose) if est.success else (0.0, 0.0)
+    timings["quality"] = time.perf_counter() - t
 
     # 4. Back to the input frames: T = N_tgt^-1 T' N_src (the scales cancel).
     transform = (
@@ -287,4 +325,7 @@ def register(
         inliers=est.inliers,
         timings=timings,
         scale=prep.scale,
+        fitness=fitness,
+        inlier_rmse=rmse / prep.scale,
+        threshold=pose.inlier_threshold / prep.scale,
     )

@@ -38,6 +38,8 @@ def signature():
                 ColSpec(Array(Array(DataType.long)), "matches"),
                 ColSpec(Array(DataType.float), "scores"),
                 ColSpec(DataType.boolean, "success"),
+                ColSpec(DataType.double, "fitness"),
+                ColSpec(DataType.double, "inlier_rmse"),
             ]
         ),
     )

@@ -2,6 +2,8 @@ import numpy as np
 import pytest
 import torch
 
+from datagen.pairs import make_pair
+from datagen.sources import load_generated
 from rocnet import RoCNet, register
 from rocnet.geometry import apply_transform, rotation_angle_deg
 from rocnet.matching import mutual_max
@@ -110,3 +112,32 @@ def test_bad_clouds_raise_value_errors_naming_the_argument(overfit, bad, message
 def test_unknown_option_is_a_value_error(overfit):
     with pytest.raises(ValueError, match="unknown option"):
         register(overfit.pair.src, overfit.pair.tgt, overfit.model, ransac_iterations=10)
+
+
+def test_every_result_says_how_well_the_clouds_fit():
+    """Open3D's fitness and inlier RMSE of the returned transform, in the input's units: high
+    fitness and an RMSE under the threshold for a right pose, far lower fitness for a wrong one;
+    and the share of the K_c matches RANSAC kept."""
+    import open3d as o3d
+
+    from rocnet.pretrained import load_pretrained
+
+    shape = load_generated(1, seed=11)[0][0]
+    pair = make_pair(shape.points, "partial_noise", np.random.default_rng(11))
+    scale = 250.0  # millimetres, say: the quality must come back in the input's units
+    src, tgt = pair.src * scale, pair.tgt * scale
+    result = register(src, tgt, load_pretrained())
+    assert result.success
+    assert result.fitness > 0.6
+    assert 0 < result.inlier_rmse < result.threshold
+    assert 0 < result.match_inlier_ratio <= 1
+    a = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(src))
+    b = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(tgt))
+    theirs = o3d.pipelines.registration.evaluate_registration(
+        a, b, result.threshold, result.transform
+    )
+    assert abs(theirs.fitness - result.fitness) < 0.05  # the same measure, before thinning
+    wrong = register(src, tgt[:, [1, 2, 0]], load_pretrained())  # another shape, in effect
+    assert wrong.fitness < result.fitness - 0.2
+    summary = result.to_dict()
+    assert {"fitness", "inlier_rmse", "threshold", "match_inlier_ratio"} <= set(summary)
