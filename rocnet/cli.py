@@ -1,6 +1,8 @@
 """The ``rocnet`` command line. Each subcommand is a thin layer over the library or a pipeline.
 
-Errors in the user's input exit with status 2 and one line on standard error.
+Exit status: 0 done (``register``: a pose was found); 1 it ran but gave no reliable result
+(``register``: no pose, with the reason; a job that failed); 2 bad input, one line on standard
+error naming the problem; 130 interrupted.
 """
 
 from __future__ import annotations
@@ -106,10 +108,41 @@ def _mlflow_env() -> None:
     os.environ.setdefault("MLFLOW_TRACKING_URI", "sqlite:///runs/mlruns.db")
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("rocnet")
+    except PackageNotFoundError:  # run from a checkout that was never installed
+        return "unknown (not installed)"
+
+
+def _settings_help() -> str:
+    """Every key=value setting of ``register`` (PoseConfig) with its default."""
+    import dataclasses
+
+    from rocnet.config import PoseConfig
+
+    rows = [f"  {f.name}={_show(f.default)}" for f in dataclasses.fields(PoseConfig)]
+    return "settings (key=value, default shown):\n" + "\n".join(rows)
+
+
+def _show(value) -> str:
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, tuple):
+        return "[" + ",".join(str(v) for v in value) + "]"
+    return str(value)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="rocnet", description="RoCNet point cloud registration and its pipelines."
+        prog="rocnet",
+        description="RoCNet point cloud registration and its pipelines.",
+        epilog="exit status: 0 done (register: a pose was found), 1 ran without a reliable "
+        "result (register: no pose, and why) or a job failed, 2 bad input, 130 interrupted",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser(
@@ -118,6 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Register SRC onto TGT. Reads .ply .pcd .xyz .npy .txt .off (meshes are "
         "sampled on their surface). Prints the 4x4 transform mapping SRC into TGT's frame. "
         "Trailing key=value words override PoseConfig fields, e.g. icp=true top_k=128.",
+        epilog=_settings_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("src")
     p.add_argument("tgt")

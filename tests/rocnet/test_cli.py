@@ -82,3 +82,28 @@ def test_missing_model_file_and_bad_override_exit_2(files):
         "register", files / "src.ply", files / "tgt.npy", "--model", files / "model.pt", "icpp=1"
     )
     assert out.returncode == 2 and "unknown key" in out.stderr
+
+
+def test_version_and_a_help_that_lists_every_setting_with_its_default():
+    import dataclasses
+    from importlib.metadata import version
+
+    from rocnet.config import PoseConfig
+
+    out = rocnet("--version")
+    assert out.returncode == 0
+    assert out.stdout.strip() == f"rocnet {version('rocnet')}"
+    out = rocnet("register", "--help")
+    assert out.returncode == 0
+    for f in dataclasses.fields(PoseConfig):
+        assert f"  {f.name}=" in out.stdout, f.name
+    assert "  top_k=256\n" in out.stdout and "  icp=false\n" in out.stdout
+    assert "exit status" in rocnet("--help").stdout
+
+
+def test_a_setting_copied_from_the_help_is_accepted(files):
+    """refine=[0.6,0.4] as --help prints it parses back to the default."""
+    out = rocnet("register", files / "src.ply", files / "tgt.npy", "--model",
+                 files / "model.pt", "--json", "refine=[0.6,0.4]", "icp=false")  # fmt: skip
+    assert out.returncode in (0, 1), out.stderr
+    assert "transform" in json.loads(out.stdout)
