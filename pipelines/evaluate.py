@@ -227,6 +227,11 @@ def run_pairs(
     from rocnet.registration import register  # noqa: F401 - fail here, not in every actor
 
     options: dict = {"num_cpus": 1}
+    gpus = ray.cluster_resources().get("GPU", 0)
+    if cfg.pose.device.startswith("cuda") and not gpus:
+        raise ValueError(f"pose.device={cfg.pose.device}: the Ray cluster has no GPU")
+    if cfg.pose.device != "cpu" and gpus:  # auto or cuda: the actors share the GPUs
+        options["num_gpus"] = min(1.0, gpus / cfg.workers)
     if os.environ.get(KILL_ENV):  # the test hook reaches actors on any node
         options["runtime_env"] = {"env_vars": {KILL_ENV: os.environ[KILL_ENV]}}
     actor_cls = ray.remote(**options)(Evaluator)

@@ -29,7 +29,8 @@ def cmd_register(args: argparse.Namespace) -> int:
     from rocnet.io import read_points, write_points
     from rocnet.registration import register
 
-    pose = load_config(PoseConfig, args.config, args.override)
+    device = [f"device={args.device}"] if args.device else []
+    pose = load_config(PoseConfig, args.config, args.override + device)
     src, tgt = read_points(args.src), read_points(args.tgt)
     with tempfile.TemporaryDirectory(prefix="rocnet-model-") as cache:
         model = args.model
@@ -164,6 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="write SRC, transformed into TGT's frame, to this file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--config", help="YAML with pose-estimation settings (PoseConfig fields)")
+    p.add_argument("--device", choices=("auto", "cpu", "cuda"), help="where the network runs "
+                   "(the device= setting; auto: CUDA when present)")  # fmt: skip
     p.set_defaults(func=cmd_register)
 
     p = sub.add_parser(

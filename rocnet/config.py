@@ -79,6 +79,7 @@ class PoseConfig:
     normalize: bool = True  # scale both clouds by one factor so src fits the unit sphere
     seed: int = 0  # RANSAC and subsampling are deterministic for a given seed
     precision: str = "auto"  # fp32 | bf16 | auto: the network's autocast (rocnet.precision)
+    device: str = "auto"  # auto (CUDA when present) | cpu | cuda[:N]: where the network runs
 
     def __post_init__(self) -> None:
         _check(self.top_k >= 3, "top_k must be >= 3")
@@ -93,6 +94,7 @@ class PoseConfig:
             "icp_schedule: one or more fractions > 0",
         )
         _check(self.precision in ("fp32", "bf16", "auto"), "precision: fp32, bf16 or auto")
+        _check(self.device.split(":")[0] in ("auto", "cpu", "cuda"), "device: auto, cpu or cuda")
 
 
 def _check(ok: bool, message: str) -> None:

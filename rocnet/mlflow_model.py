@@ -19,6 +19,8 @@ class RoCNetPyfunc(mlflow.pyfunc.PythonModel):
         from rocnet.model import RoCNet
 
         self.model = RoCNet.from_checkpoint(context.artifacts["checkpoint"])
+        # load_model(uri, model_config={"device": "cuda"}); default auto (CUDA when present)
+        self.device = (context.model_config or {}).get("device", "auto")
 
     def predict(self, context, model_input, params=None):
         """One pair as a dict, or a DataFrame with one pair per row (what MLflow makes of a
@@ -34,7 +36,7 @@ class RoCNetPyfunc(mlflow.pyfunc.PythonModel):
         out = []
         for row in model_input.itertuples(index=False):
             src, tgt = (np.asarray(_nested(getattr(row, k)), np.float64) for k in ("src", "tgt"))
-            result = register(src, tgt, self.model)
+            result = register(src, tgt, self.model, device=self.device)
             out.append({
                 "transform": result.transform,
                 "matches": np.stack([result.src_indices, result.tgt_indices], 1),

@@ -25,6 +25,21 @@ from pathlib import Path
 import torch
 
 PRECISIONS = ("fp32", "bf16", "auto")
+DEVICES = ("auto", "cpu", "cuda")
+
+
+def resolve_device(name: str) -> torch.device:
+    """``auto`` -> CUDA when this process sees a GPU, else the CPU; ``cuda`` without one is a
+    ValueError that says so (also ``cuda:1``-style names)."""
+    kind = name.split(":")[0]
+    if kind not in DEVICES:
+        raise ValueError(f"device: {name!r} is not one of {', '.join(DEVICES)}")
+    if kind == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if kind == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"device: {name} asked, but this process sees no CUDA GPU "
+                         f"(torch {torch.__version__})")  # fmt: skip
+    return torch.device(name)
 
 
 @functools.cache

@@ -20,7 +20,7 @@ from rocnet.io import validate_cloud
 from rocnet.matching import mutual_max
 from rocnet.model import RoCNet
 from rocnet.normals import estimate_normals
-from rocnet.precision import autocast
+from rocnet.precision import autocast, resolve_device
 from rocnet.ransac import ransac_pose, svd_pose
 
 
@@ -268,6 +268,9 @@ def register(
         raise ValueError(
             f"model: expected a RoCNet or a checkpoint path, got {type(model).__name__}"
         )
+    device = resolve_device(pose.device)
+    if next(model.parameters()).device != device:
+        model.to(device)  # in place: later calls with this model find it there
     cfg = model.config
     need = max(cfg.dgcnn_k, 3)
     src = validate_cloud(src, names[0], min_points=need)

@@ -72,6 +72,7 @@ def log_and_register(checkpoint: str | Path, name: str, alias: str = "candidate"
         code_paths=[str(Path(__file__).parent)],  # the rocnet package: self-contained
         signature=signature(),
         input_example=input_example(),
+        model_config={"device": "auto"},  # load_model(uri, model_config={"device": "cpu"})
         pip_requirements=pinned_requirements(),
         registered_model_name=name,
     )

@@ -260,3 +260,15 @@ def test_pairs_a_shape_cannot_make_are_skipped_and_reported_not_fatal():
     skipped = manifest["skipped_pairs"]
     assert len(made) + len(skipped) == 4
     assert all("virtual_scan" in name and "points" in why for name, why in skipped)
+
+
+def test_a_gpu_asked_of_a_cluster_without_one_is_a_clear_error(registry):
+    from rocnet.config import PoseConfig
+
+    if ray.cluster_resources().get("GPU", 0):
+        pytest.skip("this Ray cluster has a GPU")
+    root, _ = registry
+    cfg = config(root, "gpu", model="models:/tiny@candidate", methods=("rocnet",),
+                 pose=PoseConfig(device="cuda"), track=False)  # fmt: skip
+    with pytest.raises(ValueError, match="pose.device=cuda: the Ray cluster has no GPU"):
+        evaluate(cfg, progress=False)

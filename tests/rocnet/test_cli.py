@@ -107,3 +107,19 @@ def test_a_setting_copied_from_the_help_is_accepted(files):
                  files / "model.pt", "--json", "refine=[0.6,0.4]", "icp=false")  # fmt: skip
     assert out.returncode in (0, 1), out.stderr
     assert "transform" in json.loads(out.stdout)
+
+
+def test_device_choice(files):
+    """--device cpu runs; auto falls back to the CPU here; cuda without a GPU is one line, exit 2."""
+    import torch
+
+    base = ["register", files / "src.ply", files / "tgt.npy", "--model", files / "model.pt"]
+    for device in ("cpu", "auto"):
+        out = rocnet(*base, "--device", device, "--json")
+        assert out.returncode in (0, 1), out.stderr
+    if torch.cuda.is_available():
+        return  # the refusal below is for machines without CUDA
+    out = rocnet(*base, "--device", "cuda")
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "CUDA" in lines[0], out.stderr

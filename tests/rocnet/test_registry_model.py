@@ -116,3 +116,18 @@ def test_the_registered_model_loads_in_a_fresh_venv_with_only_its_requirements(t
     assert run.returncode == 0, run.stderr[-2000:]
     rot, _ = pair_errors(np.load(tmp_path / "transform.npy")[None], p.transform[None])
     assert rot[0] < 5.0
+
+
+def test_the_device_is_a_model_config_setting(registered):
+    on_cpu = mlflow.pyfunc.load_model("models:/rocnet-pretrained@pretrained",
+                                      model_config={"device": "cpu"})  # fmt: skip
+    p = pair(11)
+    out = on_cpu.predict({"src": p.src, "tgt": p.tgt})
+    np.testing.assert_allclose(out["transform"], registered.predict(
+        {"src": p.src, "tgt": p.tgt})["transform"], atol=1e-9)  # fmt: skip
+    assert 0 < out["fitness"][0] <= 1
+    if not torch.cuda.is_available():
+        on_gpu = mlflow.pyfunc.load_model("models:/rocnet-pretrained@pretrained",
+                                          model_config={"device": "cuda"})  # fmt: skip
+        with pytest.raises(ValueError, match="CUDA"):
+            on_gpu.predict({"src": p.src, "tgt": p.tgt})
