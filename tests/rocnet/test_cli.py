@@ -110,7 +110,7 @@ def test_a_setting_copied_from_the_help_is_accepted(files):
 
 
 def test_device_choice(files):
-    """--device cpu runs; auto falls back to the CPU here; cuda without a GPU is one line, exit 2."""
+    """--device cpu runs; auto falls back to the CPU here; cuda without a GPU: one line, exit 2."""
     import torch
 
     base = ["register", files / "src.ply", files / "tgt.npy", "--model", files / "model.pt"]
