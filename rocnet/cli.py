@@ -11,6 +11,7 @@ import argparse
 import json
 import sys
 import tempfile
+from pathlib import Path
 
 import numpy as np
 
@@ -31,19 +32,15 @@ def cmd_register(args: argparse.Namespace) -> int:
 
     device = [f"device={args.device}"] if args.device else []
     pose = load_config(PoseConfig, args.config, args.override + device)
+    batch = args.pairs or args.folder
+    if bool(batch) == bool(args.src or args.tgt) or (args.src is None) != (args.tgt is None):
+        raise ValueError("give SRC and TGT, or one of --pairs CSV / --folder DIR with --out-dir")
+    if batch:
+        return _register_batch(args, pose)
     src, tgt = read_points(args.src), read_points(args.tgt)
     with tempfile.TemporaryDirectory(prefix="rocnet-model-") as cache:
-        model = args.model
-        if model and model.startswith(
-            "models:/"
-        ):  # a registry version: MLFLOW_TRACKING_URI, else sqlite
-            from rocnet.registry import resolve
-
-            _mlflow_env()
-            ref = resolve(model, cache)
-            print(f"# model {model} -> {ref.label}", file=sys.stderr)
-            model = ref.checkpoint
-        result = register(src, tgt, model, pose=pose, names=(args.src, args.tgt))
+        result = register(src, tgt, _model_path(args.model, cache), pose=pose,
+                          names=(args.src, args.tgt))  # fmt: skip
     if args.out:
         write_points(args.out, apply_transform(src, result.transform))
     if args.json:
@@ -59,9 +56,50 @@ def cmd_register(args: argparse.Namespace) -> int:
     return 0 if result.success else 1
 
 
+def _model_path(model: str | None, cache: str) -> str | None:
+    """--model as given: a registry version is resolved (MLFLOW_TRACKING_URI, else sqlite) and
+    downloaded to ``cache``; a path or None (the shipped weights) is passed on."""
+    if model and model.startswith("models:/"):
+        from rocnet.registry import resolve
+
+        _mlflow_env()
+        ref = resolve(model, cache)
+        print(f"# model {model} -> {ref.label}", file=sys.stderr)
+        return ref.checkpoint
+    return model
+
+
+def _register_batch(args: argparse.Namespace, pose) -> int:
+    """--pairs / --folder: one JSON line per pair on stdout and in OUT_DIR/results.jsonl, a
+    progress bar and a summary on stderr. Exit 0 when every pair got a pose, else 1."""
+    from rocnet.batch import done_pairs, pairs_from_csv, pairs_from_folder, run_batch
+    from rocnet.model import RoCNet
+    from rocnet.pretrained import load_pretrained
+
+    if not args.out_dir:
+        raise ValueError("--pairs and --folder need --out-dir")
+    if args.pairs and args.folder:
+        raise ValueError("give --pairs or --folder, not both")
+    pairs = pairs_from_csv(args.pairs) if args.pairs else pairs_from_folder(args.folder)
+    skipped = len(set(pairs) & done_pairs(Path(args.out_dir)))
+    counts = {"registered": 0, "no pose": 0, "unreadable": 0}
+    with tempfile.TemporaryDirectory(prefix="rocnet-model-") as cache:
+        path = _model_path(args.model, cache)
+        model = RoCNet.from_checkpoint(path) if path else load_pretrained()  # loaded once
+        for row in run_batch(pairs, args.out_dir, model, pose, progress=sys.stderr.isatty()):
+            print(json.dumps(row), flush=True)
+            key = "unreadable" if "error" in row else "registered" if row["success"] else "no pose"
+            counts[key] += 1
+            if "error" in row:
+                print(f"# skipped {row['src']} -> {row['tgt']}: {row['error']}", file=sys.stderr)
+    print(f"# {len(pairs)} pairs: {counts['registered']} registered, {counts['no pose']} without "
+          f"a reliable pose, {counts['unreadable']} unreadable, {skipped} already done "
+          f"({Path(args.out_dir) / 'results.jsonl'})", file=sys.stderr)  # fmt: skip
+    return 0 if counts["no pose"] == counts["unreadable"] == 0 else 1
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     import subprocess
-    from pathlib import Path
 
     script = Path(__file__).resolve().parents[1] / "pipelines" / "train.py"
     if args.ray:  # Ray Train's TorchTrainer runs the same loop function on Ray workers
@@ -155,8 +193,13 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_settings_help(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("src")
-    p.add_argument("tgt")
+    p.add_argument("src", nargs="?")
+    p.add_argument("tgt", nargs="?")
+    p.add_argument("--pairs", help="a batch: CSV with 'src' and 'tgt' columns (needs --out-dir)")
+    p.add_argument("--folder", help="a batch: each scan of this folder onto the one before it, "
+                   "in name order (needs --out-dir)")  # fmt: skip
+    p.add_argument("--out-dir", help="batch output: results.jsonl, one line per pair; a rerun "
+                   "skips the pairs already there")  # fmt: skip
     p.add_argument(
         "--model",
         help="checkpoint path (.pt), models:/NAME@ALIAS or models:/NAME/N "

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -123,3 +124,48 @@ def test_device_choice(files):
     assert out.returncode == 2
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "CUDA" in lines[0], out.stderr
+
+
+def test_a_batch_reports_a_broken_file_goes_on_and_a_rerun_skips_what_is_done(files, tmp_path):
+    (tmp_path / "broken.ply").write_text(
+        "ply\nformat ascii 1.0\nelement vertex 9\nend_header\n1 2\n"
+    )
+    csv_path = tmp_path / "pairs.csv"
+    csv_path.write_text(f"src,tgt\n{files}/src.ply,{files}/tgt.npy\nbroken.ply,{files}/tgt.npy\n"
+                        f"{files}/src.ply,{files}/src.ply\n")  # fmt: skip
+    out_dir = tmp_path / "out"
+    model = ["--model", files / "model.pt"]
+    first = rocnet("register", "--pairs", csv_path, "--out-dir", out_dir, *model)
+    assert first.returncode == 1, first.stderr  # one pair could not be read
+    rows = [json.loads(line) for line in first.stdout.splitlines()]
+    assert len(rows) == 3
+    assert [("error" in r) for r in rows] == [False, True, False]
+    assert "broken.ply" in rows[1]["error"] and "transform" in rows[0]
+    assert "3 pairs: 2 registered, 0 without a reliable pose, 1 unreadable" in first.stderr
+    saved = (out_dir / "results.jsonl").read_text().splitlines()
+    assert [json.loads(line) for line in saved] == rows
+    second = rocnet("register", "--pairs", csv_path, "--out-dir", out_dir, *model)
+    again = [json.loads(line) for line in second.stdout.splitlines()]
+    assert len(again) == 1 and "broken.ply" in again[0]["src"]  # only the unreadable one
+    assert "2 already done" in second.stderr
+
+
+def test_a_folder_registers_each_scan_onto_the_one_before(files, tmp_path):
+    import shutil
+
+    scans = tmp_path / "scans"
+    scans.mkdir()
+    for i in range(3):
+        shutil.copy(files / "src.ply", scans / f"scan_{i:02d}.ply")
+    out = rocnet("register", "--folder", scans, "--out-dir", tmp_path / "out", "--model",
+                 files / "model.pt")  # fmt: skip
+    rows = [json.loads(line) for line in out.stdout.splitlines()]
+    assert [(Path(r["src"]).name, Path(r["tgt"]).name) for r in rows] == [
+        ("scan_01.ply", "scan_00.ply"), ("scan_02.ply", "scan_01.ply")]  # fmt: skip
+    for r in rows:  # identical scans: the identity
+        assert rotation_angle_deg(np.asarray(r["transform"])[:3, :3]) < 1.0
+
+
+def test_register_wants_a_pair_or_a_batch(files):
+    out = rocnet("register", files / "src.ply")
+    assert out.returncode == 2 and "give SRC and TGT" in out.stderr
