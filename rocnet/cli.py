@@ -43,6 +43,11 @@ def cmd_register(args: argparse.Namespace) -> int:
                           names=(args.src, args.tgt))  # fmt: skip
     if args.out:
         write_points(args.out, apply_transform(src, result.transform))
+    if args.viz:
+        from rocnet.report import registration_figure
+
+        registration_figure(src, tgt, result, Path(args.viz),
+                            f"{Path(args.src).name} onto {Path(args.tgt).name}")  # fmt: skip
     if args.json:
         print(json.dumps(result.to_dict()))
     else:
@@ -206,6 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: the pretrained weights shipped with the package)",
     )
     p.add_argument("--out", help="write SRC, transformed into TGT's frame, to this file")
+    p.add_argument("--viz", help="write a PNG: before, after, and the kept matches")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--config", help="YAML with pose-estimation settings (PoseConfig fields)")
     p.add_argument("--device", choices=("auto", "cpu", "cuda"), help="where the network runs "

@@ -107,19 +107,24 @@ def matches_figure(src, tgt, matches, pose, threshold: float, path: Path, title:
 
     plt = _plt()
     matches = np.asarray(matches, dtype=int).reshape(-1, 2)
+    ok = match_inliers(src, tgt, pose, matches, threshold)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    _draw_matches(ax, src, tgt, matches, ok)
+    ax.set_title(f"{title}: {int(ok.sum())}/{len(ok)} matches correct")
+    _save(fig, path)
+
+
+def _draw_matches(ax, src, tgt, matches: np.ndarray, ok: np.ndarray) -> None:
+    """src beside tgt (grey), a line per match (K, 2): green where ``ok``, red elsewhere."""
     a = _view(src - src.mean(0))
     b = _view(tgt - tgt.mean(0))
     b[:, 0] += np.ptp(a[:, 0]) * 1.2 + 1e-9
-    ok = match_inliers(src, tgt, pose, matches, threshold)
-    fig, ax = plt.subplots(figsize=(8, 4))
     ax.scatter(*a.T, s=2, c="0.6")
     ax.scatter(*b.T, s=2, c="0.6")
     for (i, j), good in zip(matches, ok, strict=True):
         ax.plot([a[i, 0], b[j, 0]], [a[i, 1], b[j, 1]], lw=0.4, c="g" if good else "r")
-    ax.set_title(f"{title}: {int(ok.sum())}/{len(ok)} matches correct")
     ax.set_aspect("equal")
     ax.axis("off")
-    _save(fig, path)
 
 
 def before_after_figure(src, tgt, transform, path: Path, title: str) -> None:
@@ -137,6 +142,32 @@ def before_after_figure(src, tgt, transform, path: Path, title: str) -> None:
         ax.axis("off")
     axes[0].legend(loc="lower left", fontsize=8)
     fig.suptitle(title)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def registration_figure(src, tgt, result, path: Path, title: str) -> None:
+    """What ``rocnet register --viz`` writes: src (blue) and tgt (orange) before and after the
+    result's transform, and the kept matches as lines, green for RANSAC's inliers, red for the
+    rest. ``result`` is a RegistrationResult of these clouds."""
+    from rocnet.geometry import apply_transform
+
+    plt = _plt()
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), width_ratios=(1, 1, 2))
+    for ax, s, name in ((axes[0], src, "before"), (axes[1], apply_transform(src, result.transform),
+                                                    "after")):  # fmt: skip
+        ax.scatter(*_view(tgt).T, s=1, c="tab:orange", label="tgt")
+        ax.scatter(*_view(s).T, s=1, c="tab:blue", label="src")
+        ax.set_title(name)
+        ax.set_aspect("equal")
+        ax.axis("off")
+    axes[0].legend(loc="lower left", fontsize=8)
+    matches = np.stack([result.src_indices, result.tgt_indices], 1)
+    _draw_matches(axes[2], src, tgt, matches, np.asarray(result.inliers, bool))
+    axes[2].set_title(f"{result.inlier_count}/{result.num_matches} matches kept by RANSAC")
+    status = "registered" if result.success else f"no pose ({result.reason})"
+    fig.suptitle(f"{title}: {status}, fitness {result.fitness:.2f}, inlier RMSE "
+                 f"{result.inlier_rmse:.3g}")  # fmt: skip
     fig.tight_layout()
     _save(fig, path)
 

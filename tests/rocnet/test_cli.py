@@ -169,3 +169,14 @@ def test_a_folder_registers_each_scan_onto_the_one_before(files, tmp_path):
 def test_register_wants_a_pair_or_a_batch(files):
     out = rocnet("register", files / "src.ply")
     assert out.returncode == 2 and "give SRC and TGT" in out.stderr
+
+
+def test_viz_writes_a_picture_that_opens(files, tmp_path):
+    import matplotlib.image
+
+    out = rocnet("register", files / "src.ply", files / "tgt.npy", "--model", files / "model.pt",
+                 "--viz", tmp_path / "result.png")  # fmt: skip
+    assert out.returncode in (0, 1), out.stderr
+    image = matplotlib.image.imread(tmp_path / "result.png")
+    assert image.shape[0] > 300 and image.shape[1] > 900
+    assert image[..., :3].std() > 0.05  # not a blank canvas
