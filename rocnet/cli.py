@@ -42,7 +42,8 @@ def cmd_register(args: argparse.Namespace) -> int:
         result = register(src, tgt, _model_path(args.model, cache), pose=pose,
                           names=(args.src, args.tgt))  # fmt: skip
     if args.out:
-        write_points(args.out, apply_transform(src, result.transform))
+        moved = apply_transform(src, result.transform)  # with SRC's colours and normals
+        write_points(args.out, moved, like=args.src, transform=result.transform)
     if args.viz:
         from rocnet.report import registration_figure
 

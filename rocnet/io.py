@@ -257,14 +257,29 @@ def _read_off(path: Path, rng: np.random.Generator, samples: int = MESH_SAMPLES)
         raise ValueError(f"{path}: {e}") from None
 
 
-def write_points(path: str | Path, points: np.ndarray) -> None:
-    """Write a cloud to .ply / .pcd / .xyz (Open3D) or .npy, atomically."""
+def write_points(path: str | Path, points: np.ndarray, like: str | Path | None = None,
+                 transform: np.ndarray | None = None) -> None:  # fmt: skip
+    """Write a cloud to .ply / .pcd / .xyz (Open3D) or .npy, atomically.
+
+    With ``like`` (the file the points came from, a .ply or .pcd with the same points) and
+    ``transform`` (4, 4), that file's colours and normals are kept, the normals rotated with the
+    points, which ``transform`` moves (``points`` is then ignored)."""
     import open3d as o3d
 
     path = Path(path)
     suffix = path.suffix.lower()
     tmp = path.with_name(f".{path.stem}.tmp{suffix}")
-    if suffix == ".npy":
+    source = None
+    if like is not None and Path(like).suffix.lower() in (".ply", ".pcd") and suffix != ".npy":
+        with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
+            source = o3d.io.read_point_cloud(str(like))
+        if len(source.points) != len(points):  # not the same cloud: plain points
+            source = None
+    if source is not None:
+        source.transform(np.asarray(transform, np.float64))  # points and normals
+        if not o3d.io.write_point_cloud(str(tmp), source):
+            raise ValueError(f"{path}: could not be written")
+    elif suffix == ".npy":
         with open(tmp, "wb") as f:
             np.save(f, np.asarray(points, dtype=np.float64))
     elif suffix in POINT_FORMATS:

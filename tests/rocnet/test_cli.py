@@ -180,3 +180,23 @@ def test_viz_writes_a_picture_that_opens(files, tmp_path):
     image = matplotlib.image.imread(tmp_path / "result.png")
     assert image.shape[0] > 300 and image.shape[1] > 900
     assert image[..., :3].std() > 0.05  # not a blank canvas
+
+
+def test_out_keeps_the_source_files_colours_and_moves_its_normals(files, tmp_path):
+    import open3d as o3d
+
+    src = o3d.io.read_point_cloud(str(files / "src.ply"))
+    src.estimate_normals()
+    src.colors = o3d.utility.Vector3dVector(np.random.default_rng(0).random((len(src.points), 3)))
+    o3d.io.write_point_cloud(str(tmp_path / "src.ply"), src)
+    out = rocnet("register", tmp_path / "src.ply", files / "tgt.npy", "--model",
+                 files / "model.pt", "--json", "--out", tmp_path / "moved.ply")  # fmt: skip
+    assert out.returncode in (0, 1), out.stderr
+    t = np.asarray(json.loads(out.stdout)["transform"])
+    moved = o3d.io.read_point_cloud(str(tmp_path / "moved.ply"))
+    np.testing.assert_allclose(np.asarray(moved.colors), np.asarray(src.colors), atol=1 / 255)
+    np.testing.assert_allclose(
+        np.asarray(moved.points), np.asarray(src.points) @ t[:3, :3].T + t[:3, 3], atol=1e-5
+    )
+    np.testing.assert_allclose(np.asarray(moved.normals),
+                               np.asarray(src.normals) @ t[:3, :3].T, atol=1e-5)  # fmt: skip
