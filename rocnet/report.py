@@ -127,20 +127,25 @@ def _draw_matches(ax, src, tgt, matches: np.ndarray, ok: np.ndarray) -> None:
     ax.axis("off")
 
 
-def before_after_figure(src, tgt, transform, path: Path, title: str) -> None:
-    """src (blue) and tgt (orange) as given, and after src is moved by ``transform``."""
+def _draw_before_after(axes, src, tgt, transform, size: float) -> None:
+    """Two panels: tgt (orange) with src (blue) as given, and with src moved by ``transform``."""
     from rocnet.geometry import apply_transform
 
-    plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(8, 4))
     for ax, s, name in ((axes[0], src, "before"), (axes[1], apply_transform(src, transform),
                                                     "after")):  # fmt: skip
-        ax.scatter(*_view(tgt).T, s=2, c="tab:orange", label="tgt")
-        ax.scatter(*_view(s).T, s=2, c="tab:blue", label="src")
+        ax.scatter(*_view(tgt).T, s=size, c="tab:orange", label="tgt")
+        ax.scatter(*_view(s).T, s=size, c="tab:blue", label="src")
         ax.set_title(name)
         ax.set_aspect("equal")
         ax.axis("off")
     axes[0].legend(loc="lower left", fontsize=8)
+
+
+def before_after_figure(src, tgt, transform, path: Path, title: str) -> None:
+    """src (blue) and tgt (orange) as given, and after src is moved by ``transform``."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(8, 4))
+    _draw_before_after(axes, src, tgt, transform, size=2)
     fig.suptitle(title)
     fig.tight_layout()
     _save(fig, path)
@@ -150,18 +155,9 @@ def registration_figure(src, tgt, result, path: Path, title: str) -> None:
     """What ``rocnet register --viz`` writes: src (blue) and tgt (orange) before and after the
     result's transform, and the kept matches as lines, green for RANSAC's inliers, red for the
     rest. ``result`` is a RegistrationResult of these clouds."""
-    from rocnet.geometry import apply_transform
-
     plt = _plt()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), width_ratios=(1, 1, 2))
-    for ax, s, name in ((axes[0], src, "before"), (axes[1], apply_transform(src, result.transform),
-                                                    "after")):  # fmt: skip
-        ax.scatter(*_view(tgt).T, s=1, c="tab:orange", label="tgt")
-        ax.scatter(*_view(s).T, s=1, c="tab:blue", label="src")
-        ax.set_title(name)
-        ax.set_aspect("equal")
-        ax.axis("off")
-    axes[0].legend(loc="lower left", fontsize=8)
+    _draw_before_after(axes[:2], src, tgt, result.transform, size=1)
     matches = np.stack([result.src_indices, result.tgt_indices], 1)
     _draw_matches(axes[2], src, tgt, matches, np.asarray(result.inliers, bool))
     axes[2].set_title(f"{result.inlier_count}/{result.num_matches} matches kept by RANSAC")
