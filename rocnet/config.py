@@ -80,6 +80,9 @@ class PoseConfig:
     seed: int = 0  # RANSAC and subsampling are deterministic for a given seed
     precision: str = "auto"  # fp32 | bf16 | auto: the network's autocast (rocnet.precision)
     device: str = "auto"  # auto (CUDA when present) | cpu | cuda[:N]: where the network runs
+    # PCA normals of the N-point subsample, as in training ("subsample"), or of the voxel-thinned
+    # whole cloud at each subsample point ("dense"; measured in docs/method.md)
+    normals: str = "subsample"
 
     def __post_init__(self) -> None:
         _check(self.top_k >= 3, "top_k must be >= 3")
@@ -95,6 +98,7 @@ class PoseConfig:
         )
         _check(self.precision in ("fp32", "bf16", "auto"), "precision: fp32, bf16 or auto")
         _check(self.device.split(":")[0] in ("auto", "cpu", "cuda"), "device: auto, cpu or cuda")
+        _check(self.normals in ("subsample", "dense"), "normals: subsample or dense")
 
 
 def _check(ok: bool, message: str) -> None:

@@ -132,20 +132,38 @@ class Prepared:
         }
 
 
-def prepare(src: np.ndarray, tgt: np.ndarray, cfg: ModelConfig, normalize: bool = True) -> Prepared:
+def prepare(src: np.ndarray, tgt: np.ndarray, cfg: ModelConfig, normalize: bool = True,
+            dense: tuple[np.ndarray, np.ndarray] | None = None) -> Prepared:  # fmt: skip
     """Normalise (optional) and estimate normals (eq. 1). Training and ``register`` both use
-    this, so the network sees at test time what it saw in training."""
+    this, so the network sees at test time what it saw in training. With ``dense`` (denser
+    clouds holding src and tgt, same frames), each normal is the PCA of the dense cloud around
+    the point instead of the subsample's (``PoseConfig.normals="dense"``)."""
     to_src, to_tgt, scale = normaliser(src, tgt) if normalize else (np.eye(4), np.eye(4), 1.0)
     xs, xt = apply_transform(src, to_src), apply_transform(tgt, to_tgt)
+    if dense is None:
+        ns = estimate_normals(xs, cfg.normal_radius, cfg.normal_max_nn)
+        nt = estimate_normals(xt, cfg.normal_radius, cfg.normal_max_nn)
+    else:
+        ns, nt = (normals_at(x, apply_transform(d, t), cfg)
+                  for x, d, t in ((xs, dense[0], to_src), (xt, dense[1], to_tgt)))  # fmt: skip
     return Prepared(
         src=xs,
         tgt=xt,
-        src_normals=estimate_normals(xs, cfg.normal_radius, cfg.normal_max_nn),
-        tgt_normals=estimate_normals(xt, cfg.normal_radius, cfg.normal_max_nn),
+        src_normals=ns,
+        tgt_normals=nt,
         to_src=to_src,
         to_tgt=to_tgt,
         scale=scale,
     )
+
+
+def normals_at(points: np.ndarray, dense: np.ndarray, cfg: ModelConfig) -> np.ndarray:
+    """The PCA normals of the denser cloud ``dense`` (M, 3), each taken at the dense point
+    nearest to a row of ``points`` (N, 3): (N, 3)."""
+    from scipy.spatial import cKDTree
+
+    _, rows = cKDTree(dense).query(points)
+    return estimate_normals(dense, cfg.normal_radius, cfg.normal_max_nn)[rows]
 
 
 def top_matches(match: np.ndarray, score: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -282,7 +300,11 @@ def register(
     voxel = pose.voxel_ratio * object_radius(src)
     idx_s = even_subsample(src, voxel, pose.num_points, rng)
     idx_t = even_subsample(tgt, voxel, pose.num_points, rng)
-    prep = prepare(src[idx_s], tgt[idx_t], cfg, pose.normalize)
+    dense = None
+    if pose.normals == "dense":  # normals of the voxel-thinned whole clouds (issue 14, item 4)
+        grid = np.random.default_rng(pose.seed + 1)
+        dense = tuple(c[voxel_subset(c, voxel, grid)] if voxel > 0 else c for c in (src, tgt))
+    prep = prepare(src[idx_s], tgt[idx_t], cfg, pose.normalize, dense)
     xs, xt = prep.src, prep.tgt
     timings["prepare"] = time.perf_counter() - t0
 

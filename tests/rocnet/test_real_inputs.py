@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from datagen.sources import load_bunny
+from datagen.pairs import make_pair
+from datagen.sources import load_bunny, load_generated
 from rocnet import register
 from rocnet.evaluation import EvalPair, inlier_ratio, relative_recalls
 from rocnet.geometry import object_radius
@@ -74,3 +75,25 @@ def test_inlier_ratio_and_relative_recall_are_measured_in_object_radii():
     rec = relative_recalls(rows)
     assert rec["recall_1deg_0.01r"] == pytest.approx(1 / 3)
     assert rec["recall_5deg_0.05r"] == pytest.approx(2 / 3)
+
+
+def test_dense_normals_come_from_the_whole_cloud_and_still_register():
+    """normals=dense: the PCA normals of the voxel-thinned whole cloud at each subsample point,
+    instead of the subsample's own; on a dense sphere both point outwards, and a pair still
+    registers."""
+    from rocnet.pretrained import load_pretrained
+    from rocnet.registration import normals_at
+
+    model = load_pretrained()
+    rng = np.random.default_rng(0)
+    sphere = rng.normal(size=(20000, 3))
+    sphere /= np.linalg.norm(sphere, axis=1, keepdims=True)
+    sub = sphere[rng.choice(20000, 500, replace=False)]
+    n = normals_at(sub, sphere, model.config)
+    assert np.sum(n * sub, axis=1).min() > 0.95
+    shape = load_generated(1, seed=11)[0][0]
+    pair = make_pair(shape.points, "partial_noise", np.random.default_rng(11))
+    result = register(pair.src, pair.tgt, model, normals="dense")
+    assert result.success and result.transform.shape == (4, 4)
+    with pytest.raises(ValueError, match="normals: subsample or dense"):
+        register(pair.src, pair.tgt, model, normals="full")
