@@ -17,12 +17,22 @@ from rocnet.registry import import_pretrained
 pytestmark = pytest.mark.slow  # logs and loads a real MLflow model (about 20 s)
 
 
+URI = "models:/rocnet-pretrained@pretrained"
+
+
 @pytest.fixture(scope="module")
-def registered(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("registry")
-    mlflow.set_tracking_uri(f"sqlite:///{folder / 'mlruns.db'}")
+def store(tmp_path_factory):
+    """A sqlite registry holding the shipped weights as rocnet-pretrained v1 @pretrained."""
+    uri = f"sqlite:///{tmp_path_factory.mktemp('registry') / 'mlruns.db'}"
+    mlflow.set_tracking_uri(uri)
     import_pretrained()
-    return mlflow.pyfunc.load_model("models:/rocnet-pretrained@pretrained")
+    return uri
+
+
+@pytest.fixture
+def registered(store):
+    mlflow.set_tracking_uri(store)  # a test before may have pointed MLflow elsewhere
+    return mlflow.pyfunc.load_model(URI)
 
 
 def pair(seed):
@@ -65,7 +75,7 @@ def test_the_logged_model_says_what_it_takes_and_carries_its_code(registered):
     names = [c.name for c in info.get_input_schema().inputs]
     assert names == ["src", "tgt"]
     assert "array" in info.get_input_schema().to_json()
-    local = mlflow.artifacts.download_artifacts("models:/rocnet-pretrained@pretrained")
+    local = mlflow.artifacts.download_artifacts(URI)
     example = mlflow.models.Model.load(local).load_input_example(local)
     assert np.asarray(example["src"]).shape[1] == 3
     assert (__import__("pathlib").Path(local) / "code" / "rocnet" / "registration.py").is_file()
@@ -89,9 +99,13 @@ def test_the_registered_model_loads_in_a_fresh_venv_with_only_its_requirements(t
     import sys
     from pathlib import Path
 
+    before = mlflow.get_tracking_uri()
     mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlruns.db'}")
-    import_pretrained(name="fresh", alias="pretrained")
-    local = mlflow.artifacts.download_artifacts("models:/fresh@pretrained", dst_path=tmp_path)
+    try:
+        import_pretrained(name="fresh", alias="pretrained")
+        local = mlflow.artifacts.download_artifacts("models:/fresh@pretrained", dst_path=tmp_path)
+    finally:
+        mlflow.set_tracking_uri(before)
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=120)
     python = str(venv / "bin" / "python")
@@ -119,15 +133,13 @@ def test_the_registered_model_loads_in_a_fresh_venv_with_only_its_requirements(t
 
 
 def test_the_device_is_a_model_config_setting(registered):
-    on_cpu = mlflow.pyfunc.load_model("models:/rocnet-pretrained@pretrained",
-                                      model_config={"device": "cpu"})  # fmt: skip
+    on_cpu = mlflow.pyfunc.load_model(URI, model_config={"device": "cpu"})
     p = pair(11)
     out = on_cpu.predict({"src": p.src, "tgt": p.tgt})
     np.testing.assert_allclose(out["transform"], registered.predict(
         {"src": p.src, "tgt": p.tgt})["transform"], atol=1e-9)  # fmt: skip
     assert 0 < out["fitness"][0] <= 1
     if not torch.cuda.is_available():
-        on_gpu = mlflow.pyfunc.load_model("models:/rocnet-pretrained@pretrained",
-                                          model_config={"device": "cuda"})  # fmt: skip
+        on_gpu = mlflow.pyfunc.load_model(URI, model_config={"device": "cuda"})
         with pytest.raises(ValueError, match="CUDA"):
             on_gpu.predict({"src": p.src, "tgt": p.tgt})
