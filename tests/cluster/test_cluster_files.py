@@ -48,3 +48,65 @@ def test_shell_scripts_parse_and_bind_locally_by_default():
         text = p.read_text()
         assert "0.0.0.0" not in text, p
         assert not re.search(r"(?i)(token|password|secret)\s*:\s*['\"]?[A-Za-z0-9+/]{16,}", text), p
+
+
+def _serve(tmp_path, **env):
+    """Start cluster/mlflow/server.sh as written on a free port; -> (process, port)."""
+    import os
+    import socket
+    import sys
+    import time
+    import urllib.request
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = {**os.environ, "MLFLOW_PORT": str(port), "MLFLOW_WORKERS": "1",
+           "MLFLOW_BACKEND": f"sqlite:///{tmp_path / 'mlflow.db'}",
+           "MLFLOW_ARTIFACTS": str(tmp_path / "artifacts"),
+           "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}", **env}  # fmt: skip
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    proc = subprocess.Popen(["bash", str(CLUSTER / "mlflow" / "server.sh")], cwd=tmp_path, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)  # fmt: skip
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        try:
+            urllib.request.urlopen(f"http://127.0.0.1:{port}/health", timeout=2)
+            return proc, port
+        except OSError:
+            assert proc.poll() is None, "server.sh exited"
+            time.sleep(0.5)
+    _stop(proc)
+    raise AssertionError("server.sh did not come up")
+
+
+def _stop(proc) -> None:
+    """The server and its workers: the whole process group."""
+    import os
+    import signal
+
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+
+
+@pytest.mark.slow
+def test_the_mlflow_server_script_serves_a_client_of_its_own_address(tmp_path):
+    """The REST API, not just /health, through http://127.0.0.1:PORT as the script binds it; and
+    MLFLOW_ALLOWED_HOSTS, when set, is what the server accepts (other Host headers get 403)."""
+    import mlflow
+
+    proc, port = _serve(tmp_path / "a")
+    try:
+        client = mlflow.MlflowClient(tracking_uri=f"http://127.0.0.1:{port}")
+        client.create_experiment("reached")
+        assert "reached" in [e.name for e in client.search_experiments()]
+    finally:
+        _stop(proc)
+    proc, port = _serve(tmp_path / "b", MLFLOW_ALLOWED_HOSTS="mlflow.example")
+    try:
+        client = mlflow.MlflowClient(tracking_uri=f"http://127.0.0.1:{port}")
+        with pytest.raises(mlflow.exceptions.MlflowException, match="403"):
+            client.search_experiments()
+    finally:
+        _stop(proc)
