@@ -27,6 +27,8 @@ spec:
     workerGroupSpecs:
       - groupName: cpu
         replicas: 8
+        minReplicas: 8  # required by the ray.io/v1 RayJob schema; a job's cluster is fixed
+        maxReplicas: 8
         rayStartParams: {}
         template:
           spec:

@@ -1,6 +1,7 @@
 """Every deployment file parses, the Ray cluster config passes Ray's own validator, and the
 defaults stay safe (servers on 127.0.0.1, no secrets in the files)."""
 
+import functools
 import re
 import subprocess
 from pathlib import Path
@@ -110,3 +111,37 @@ def test_the_mlflow_server_script_serves_a_client_of_its_own_address(tmp_path):
             client.search_experiments()
     finally:
         _stop(proc)
+
+
+CRDS = Path(__file__).resolve().parents[3] / "shared" / "k8s-crds"
+A_FIELD = {"PyTorchJob": "pytorchReplicaSpecs", "RayJob": "rayClusterSpec",
+           "RayCluster": "workerGroupSpecs"}  # fmt: skip
+
+
+@functools.cache
+def crd_schemas() -> dict:
+    """(apiVersion, kind) -> openAPIV3Schema, from the CRD files (parsed once: 3 MB of YAML)."""
+    schemas = {}
+    for crd_file in CRDS.glob("*.yaml"):
+        for crd in yaml.load_all(crd_file.read_text(), Loader=getattr(yaml, "CSafeLoader", None)
+                                 or yaml.SafeLoader):  # fmt: skip
+            if crd and crd.get("kind") == "CustomResourceDefinition":
+                for v in crd["spec"]["versions"]:
+                    key = (f"{crd['spec']['group']}/{v['name']}", crd["spec"]["names"]["kind"])
+                    schemas[key] = v["schema"]["openAPIV3Schema"]
+    return schemas
+
+
+@pytest.mark.skipif(not CRDS.is_dir(), reason="../shared/k8s-crds is absent")
+@pytest.mark.parametrize("path", sorted((CLUSTER / "k8s").glob("*.yaml")), ids=lambda p: p.name)
+def test_kubernetes_manifests_validate_against_the_operators_crds(path):
+    """Each manifest against the openAPIV3Schema of its apiVersion and kind, from the CRDs that
+    KubeRay and the Kubeflow Training Operator publish (copied unchanged in ../shared)."""
+    import jsonschema
+
+    doc = yaml.safe_load(path.read_text())
+    validator = jsonschema.Draft7Validator(crd_schemas()[(doc["apiVersion"], doc["kind"])])
+    errors = [f"{'/'.join(map(str, e.path))}: {e.message}" for e in validator.iter_errors(doc)]
+    assert not errors, errors
+    doc["spec"][A_FIELD[doc["kind"]]] = 3  # the check can fail: a wrong type is caught
+    assert list(validator.iter_errors(doc))
