@@ -195,9 +195,9 @@ def select_matches(
     return rows, cols, score[rows]
 
 
-def _whole_clouds(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig):
+def whole_clouds(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig):
     """Both whole clouds (normalised frame) thinned by the voxel grid of ``voxel_ratio``, as
-    Open3D point clouds: what ICP and the quality measures work on."""
+    Open3D point clouds: what ICP and the quality measures work on. -> (src, tgt)"""
     import open3d as o3d
 
     rng = np.random.default_rng(pose.seed)
@@ -208,12 +208,12 @@ def _whole_clouds(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig):
                  for c in (src, tgt))  # fmt: skip
 
 
-def quality(src: np.ndarray, tgt: np.ndarray, transform: np.ndarray, pose: PoseConfig):
-    """Open3D's fitness and inlier RMSE of ``transform`` at ``inlier_threshold`` on the whole
-    clouds (normalised frame, voxel grid of ``voxel_ratio``) -> (fitness, inlier_rmse)."""
+def quality(clouds, transform: np.ndarray, pose: PoseConfig) -> tuple[float, float]:
+    """Open3D's fitness and inlier RMSE of ``transform`` at ``inlier_threshold`` on the
+    ``whole_clouds`` pair -> (fitness, inlier_rmse)."""
     import open3d as o3d
 
-    a, b = _whole_clouds(src, tgt, pose)
+    a, b = clouds
     result = o3d.pipelines.registration.evaluate_registration(
         a, b, pose.inlier_threshold, np.asarray(transform, np.float64)
     )
@@ -229,12 +229,17 @@ def icp_refine(src: np.ndarray, tgt: np.ndarray, init: np.ndarray, pose: PoseCon
     the correspondence threshold runs through ``icp_schedule`` (fractions of ``icp_threshold``;
     one stage by default), each stage until fitness and RMSE change by less than 1e-6 or
     ``icp_iters``. src (N, 3), tgt (M, 3), init (4, 4) -> (4, 4)."""
+    return icp_on(whole_clouds(src, tgt, pose), init, pose)
+
+
+def icp_on(clouds, init: np.ndarray, pose: PoseConfig) -> np.ndarray:
+    """``icp_refine`` on a ``whole_clouds`` pair already thinned (``register`` shares it with
+    ``quality``)."""
     import open3d as o3d
 
     reg = o3d.pipelines.registration
-    a, b = _whole_clouds(src, tgt, pose)
-    tgt = np.asarray(b.points)
-    normals = estimate_normals(tgt, pose.icp_normal_radius, 128)
+    a, b = clouds
+    normals = estimate_normals(np.asarray(b.points), pose.icp_normal_radius, 128)
     b.normals = o3d.utility.Vector3dVector(normals.astype(np.float64))
     transform = np.asarray(init, np.float64)
     for fraction in pose.icp_schedule:
@@ -324,16 +329,17 @@ def register(
     else:
         est = svd_pose(xs[rows], xt[cols])
     timings["pose"] = time.perf_counter() - t
-    transform = est.transform
-    # ICP and the quality measures work on the whole clouds (normalised), not the subsample.
-    whole_s, whole_t = apply_transform(src, prep.to_src), apply_transform(tgt, prep.to_tgt)
-    if est.success and pose.icp:
+    transform, fitness, rmse = est.transform, 0.0, 0.0
+    if est.success:  # ICP and the quality measures: the whole clouds (normalised), thinned once
         t = time.perf_counter()
-        transform = icp_refine(whole_s, whole_t, transform, pose)
-        timings["icp"] = time.perf_counter() - t
-    t = time.perf_counter()
-    fitness, rmse = quality(whole_s, whole_t, transform, pose) if est.success else (0.0, 0.0)
-    timings["quality"] = time.perf_counter() - t
+        clouds = whole_clouds(apply_transform(src, prep.to_src), apply_transform(tgt, prep.to_tgt),
+                              pose)  # fmt: skip
+        if pose.icp:
+            transform = icp_on(clouds, transform, pose)
+            timings["icp"] = time.perf_counter() - t
+            t = time.perf_counter()
+        fitness, rmse = quality(clouds, transform, pose)
+        timings["quality"] = time.perf_counter() - t
 
     # 4. Back to the input frames: T = N_tgt^-1 T' N_src (the scales cancel).
     transform = (
