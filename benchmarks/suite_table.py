@@ -11,6 +11,8 @@ import argparse
 import json
 from pathlib import Path
 
+from rocnet.report import markdown_table
+
 COLUMNS = (  # (key, header, format)
     ("kc_inlier_ratio", "K_c inliers", "{:.2f}"),
     ("recall_5deg_0.05r", "recall (5deg, 0.05r)", "{:.2f}"),
@@ -40,8 +42,6 @@ def main() -> None:
     old, new = tables(args.old), tables(args.new)
     for key in new:
         print(f"\n**{key}**\n")
-        print("| method | " + " | ".join(h for _, h, _ in COLUMNS) + " |")
-        print("|---|" + "---:|" * len(COLUMNS))
         rows = [(f"RoCNet {args.names[0]}", old[key]["rocnet"])] if key in old else []
         if args.old_icp and key in old:
             rows.append((f"RoCNet {args.names[0]} + ICP", old[key]["rocnet_icp"]))
@@ -49,9 +49,7 @@ def main() -> None:
                  for m in ("rocnet", "rocnet_icp") if m in new[key]]  # fmt: skip
         rows += [(label, new[key][m]) for m, label in (("fpfh_ransac", "FPFH + RANSAC"),
                  ("fpfh_ransac_icp", "FPFH + RANSAC + ICP")) if m in new[key]]  # fmt: skip
-        for label, m in rows:
-            cells = [fmt.format(m[k]) if k in m else "-" for k, _, fmt in COLUMNS]
-            print(f"| {label} | " + " | ".join(cells) + " |")
+        print(markdown_table(dict(rows), COLUMNS))
 
 
 if __name__ == "__main__":

@@ -39,9 +39,10 @@ CSV_FIELDS = ("pair", "protocol", "method", "success", "reason", "rot_err", "tra
               "match_true")  # fmt: skip
 
 
-def markdown_table(methods: dict[str, dict[str, float]]) -> str:
-    """{method: metrics} -> one Markdown table: the paper's four columns, then ours."""
-    cols = PAPER_COLUMNS + EXTRA_COLUMNS
+def markdown_table(methods: dict[str, dict[str, float]],
+                   cols: tuple = PAPER_COLUMNS + EXTRA_COLUMNS) -> str:  # fmt: skip
+    """{method: metrics} -> one Markdown table, "-" where a metric is missing; by default the
+    paper's four columns, then ours. ``cols``: (metric key, header, format) triples."""
     lines = ["| method | " + " | ".join(h for _, h, _ in cols) + " |",
              "|---|" + "---:|" * len(cols)]  # fmt: skip
     for method, m in methods.items():
