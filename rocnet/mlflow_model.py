@@ -35,8 +35,9 @@ class RoCNetPyfunc(mlflow.pyfunc.PythonModel):
             raise ValueError("predict expects 'src' (N, 3) and 'tgt' (M, 3): a dict or rows")
         out = []
         for row in model_input.itertuples(index=False):
-            src, tgt = (np.asarray(_nested(getattr(row, k)), np.float64) for k in ("src", "tgt"))
-            result = register(src, tgt, self.model, device=self.device)
+            result = register(
+                _nested(row.src), _nested(row.tgt), self.model, device=self.device
+            )  # register checks and converts both
             out.append({
                 "transform": result.transform,
                 "matches": np.stack([result.src_indices, result.tgt_indices], 1),
