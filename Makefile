@@ -40,11 +40,11 @@ sysdeps:
 $(STAMP): pyproject.toml constraints.txt
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -c constraints.txt -e '.[dev]'
+	$(BIN)/python -m pip install -q -c constraints.txt -e '.[pipeline,dev]'
 	@touch $@
 
 demo: setup
-	$(BIN)/python -m pipelines.demo
+	$(BIN)/rocnet demo
 
 test: setup lint
 	$(BIN)/python -m pytest

@@ -72,9 +72,13 @@ def one(mode: str, n: int, repeat: int) -> dict:
     attention_s = median_time(attention, repeat=repeat)
     infer_s = median_time(infer, repeat=repeat)
     return {
-        "mode": mode, "n": n, "train_s": train_s, "attention_s": attention_s,
-        "infer_s": infer_s, "peak_mib": peak - base,
-    }  # fmt: skip
+        "mode": mode,
+        "n": n,
+        "train_s": train_s,
+        "attention_s": attention_s,
+        "infer_s": infer_s,
+        "peak_mib": peak - base,
+    }
 
 
 def main() -> None:

@@ -20,10 +20,10 @@ import numpy as np  # noqa: E402
 import ray  # noqa: E402
 from common import machine, print_table  # noqa: E402
 
-from datagen.distributed import generate  # noqa: E402
 from datagen.pairs import ProtocolParams, make_pair  # noqa: E402
 from datagen.shards import pair_sample, write_tar  # noqa: E402
 from datagen.sources import load_generated, load_modelnet_h5  # noqa: E402
+from pipelines.shard_tasks import generate  # noqa: E402
 from rocnet.config import ModelConfig  # noqa: E402
 from rocnet.data import reader  # noqa: E402
 from rocnet.registration import prepare  # noqa: E402
@@ -67,15 +67,30 @@ def throughput(shapes, workers: int, args, out: Path) -> float:
     try:
         # Warm-up: start the workers and import torch / Open3D in them before timing.
         generate(
-            shapes[: 2 * workers], str(out / "warmup"), {"partial_noise": 1.0}, 1, 1, 0,
-            ProtocolParams(), ModelConfig(), {}, progress=False,
-        )  # fmt: skip
+            shapes[: 2 * workers],
+            str(out / "warmup"),
+            {"partial_noise": 1.0},
+            1,
+            1,
+            0,
+            ProtocolParams(),
+            ModelConfig(),
+            {},
+            progress=False,
+        )
         t = time.perf_counter()
         m = generate(
-            shapes, str(out / "run"), {"partial_noise": 1.0}, args.pairs_per_shape,
-            args.shard_size, 0,
-            ProtocolParams(), ModelConfig(), {}, progress=False,
-        )  # fmt: skip
+            shapes,
+            str(out / "run"),
+            {"partial_noise": 1.0},
+            args.pairs_per_shape,
+            args.shard_size,
+            0,
+            ProtocolParams(),
+            ModelConfig(),
+            {},
+            progress=False,
+        )
         return m["num_samples"] / (time.perf_counter() - t)
     finally:
         ray.shutdown()

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import ray
 
-from pipelines.datagen import SourceConfig
+from datagen.sources import SourceConfig
 from pipelines.evaluate import EvalConfig, evaluate
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -31,9 +31,15 @@ def main() -> int:
     ap.add_argument("--methods", nargs="+", default=["rocnet", "icp", "fpfh_ransac"])
     args = ap.parse_args()
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    base = EvalConfig(model=args.model, data="partial_noise", pairs=args.pairs,
-                      source=SourceConfig(count=24, seed=11), methods=tuple(args.methods),
-                      track=False, figures=0)  # fmt: skip
+    base = EvalConfig(
+        model=args.model,
+        data="partial_noise",
+        pairs=args.pairs,
+        source=SourceConfig(count=24, seed=11),
+        methods=tuple(args.methods),
+        track=False,
+        figures=0,
+    )
     rates: dict[int, list[float]] = {1: [], 2: []}
     with tempfile.TemporaryDirectory() as tmp:
         evaluate(replace(base, pairs=2, workers=2, out=f"{tmp}/warm"), progress=False)
@@ -44,12 +50,18 @@ def main() -> int:
                 rates[workers].append(args.pairs / (time.perf_counter() - t))
     ray.shutdown()
     print(f"machine: {machine()}")
-    print(f"{args.pairs} partial_noise pairs (1,024 points cropped to 768), methods "
-          f"{', '.join(args.methods)}; {args.repeat} interleaved repeats, medians")  # fmt: skip
+    print(
+        f"{args.pairs} partial_noise pairs (1,024 points cropped to 768), methods "
+        f"{', '.join(args.methods)}; {args.repeat} interleaved repeats, medians"
+    )
     one, two = statistics.median(rates[1]), statistics.median(rates[2])
-    print_table(["Ray actors", "pairs / s (median)", "runs"],
-                [[1, f"{one:.2f}", [f"{v:.2f}" for v in rates[1]]],
-                 [2, f"{two:.2f}", [f"{v:.2f}" for v in rates[2]]]])  # fmt: skip
+    print_table(
+        ["Ray actors", "pairs / s (median)", "runs"],
+        [
+            [1, f"{one:.2f}", [f"{v:.2f}" for v in rates[1]]],
+            [2, f"{two:.2f}", [f"{v:.2f}" for v in rates[2]]],
+        ],
+    )
     print(f"speed-up 2 vs 1 actors: {two / one:.2f}x")
     return 0
 

@@ -39,10 +39,11 @@ def pairs_of(points: int, count: int) -> list:
     rng = np.random.default_rng(0)
     params = ProtocolParams(num_points=points * 4 // 3, partial_points=points)
     return [
-        make_pair(make_shape(i % 24, seed=i, num_points=4 * points).points, "partial_noise",
-                  rng, params)
+        make_pair(
+            make_shape(i % 24, seed=i, num_points=4 * points).points, "partial_noise", rng, params
+        )
         for i in range(count + 1)
-    ]  # fmt: skip
+    ]
 
 
 def main() -> None:
@@ -73,18 +74,37 @@ def main() -> None:
             for precision in precisions:
                 stages: dict[str, list[float]] = {}
                 for i, pair in enumerate(pairs):
-                    result = register(pair.src, pair.tgt, model, precision=precision,
-                                      num_points=n)  # fmt: skip
+                    result = register(pair.src, pair.tgt, model, precision=precision, num_points=n)
                     for k, v in result.timings.items():
                         if i:
                             stages.setdefault(k, []).append(v * 1000)
                 med = {k: statistics.median(v) for k, v in stages.items()}
-                rows.append([n, name, precision, f"{med['prepare']:.0f}", f"{med['network']:.0f}",
-                             f"{med['pose']:.0f}", f"{med['total']:.0f}",
-                             f"{med['total'] / fpfh_ms:.2f}"])  # fmt: skip
+                rows.append(
+                    [
+                        n,
+                        name,
+                        precision,
+                        f"{med['prepare']:.0f}",
+                        f"{med['network']:.0f}",
+                        f"{med['pose']:.0f}",
+                        f"{med['total']:.0f}",
+                        f"{med['total'] / fpfh_ms:.2f}",
+                    ]
+                )
     print(f"Median of {args.pairs} partial + noise pairs per row (after one warm-up pair):\n")
-    print_table(["N", "method", "precision", "prepare (ms)", "network (ms)", "pose (ms)",
-                 "total (ms)", "total / FPFH + RANSAC"], rows)  # fmt: skip
+    print_table(
+        [
+            "N",
+            "method",
+            "precision",
+            "prepare (ms)",
+            "network (ms)",
+            "pose (ms)",
+            "total (ms)",
+            "total / FPFH + RANSAC",
+        ],
+        rows,
+    )
     batching(models["small (shipped)"], pairs_of(768, max(args.batches)), args.batches)
 
 
@@ -102,8 +122,10 @@ def batching(model: RoCNet, pairs: list, batches: list[int]) -> None:
             rows.append([b, f"{b / single:.2f}", f"{b / batched:.2f}", f"{single / batched:.2f}"])
     torch.set_num_threads(threads)
     print("\nNetwork only, the shipped model at N = 768, 1 thread, median of 5:\n")
-    print_table(["pairs B", "B single calls (pairs/s)", "one batch of B (pairs/s)",
-                 "batched / single"], rows)  # fmt: skip
+    print_table(
+        ["pairs B", "B single calls (pairs/s)", "one batch of B (pairs/s)", "batched / single"],
+        rows,
+    )
 
 
 if __name__ == "__main__":

@@ -22,7 +22,8 @@ import ray
 
 from datagen.pairs import ProtocolParams, make_pair
 from datagen.shapes import make_shape
-from pipelines.evaluate import EvalConfig, run_pairs
+from pipelines.actor_pool import run_pairs
+from pipelines.evaluate import EvalConfig
 from rocnet.config import ModelConfig
 from rocnet.evaluation import EvalPair
 from rocnet.model import RoCNet, save_checkpoint
@@ -60,23 +61,32 @@ def evaluator_load(n: int, tmp: str) -> dict:
             yield EvalPair(f"p{i}", "partial_noise", p.src, p.tgt, p.transform, p.corr)
 
     cfg = EvalConfig(model=str(ckpt), methods=("rocnet",), workers=2, figures=0)
-    rows, _ = run_pairs(pairs(), {"rocnet": {"uri": str(ckpt)}}, cfg, None, progress=True,
-                        total=n)  # fmt: skip
+    rows, _ = run_pairs(pairs(), {"rocnet": {"uri": str(ckpt)}}, cfg, None, progress=True, total=n)
     assert len({r["pair"] for r in rows}) == n
     return samples
 
 
 def datagen_load(shards: int, tmp: str) -> dict:
-    from datagen.distributed import generate
     from datagen.sources import load_generated
+    from pipelines.shard_tasks import generate
 
     shapes, _ = load_generated(8, seed=3)
     params = ProtocolParams(num_points=128, partial_points=96)
     out = {}
     for count in (10, shards):
         many = (shapes * (count // len(shapes) + 1))[:count]  # one pair per shard
-        generate(many, f"{tmp}/shards-{count}", {"partial_noise": 1.0}, 1, 1, 0, params,
-                 ModelConfig(), {"config_hash": ""}, progress=False)  # fmt: skip
+        generate(
+            many,
+            f"{tmp}/shards-{count}",
+            {"partial_noise": 1.0},
+            1,
+            1,
+            0,
+            params,
+            ModelConfig(),
+            {"config_hash": ""},
+            progress=False,
+        )
         written = len(list(Path(f"{tmp}/shards-{count}").glob("shard-*.tar")))
         out[count] = (written, len(os.listdir("/proc/self/fd")), ray_rss_mb())
     return out
@@ -94,12 +104,16 @@ def main() -> int:
     ray.shutdown()
     print(f"machine: {machine()}")
     first, last = ev[200], ev[args.pairs]
-    print_table(["evaluator, pairs handed out", "RSS of driver + Ray workers (MiB)"],
-                [[200, f"{first:.0f}"], [args.pairs, f"{last:.0f}"]])  # fmt: skip
+    print_table(
+        ["evaluator, pairs handed out", "RSS of driver + Ray workers (MiB)"],
+        [[200, f"{first:.0f}"], [args.pairs, f"{last:.0f}"]],
+    )
     growth = 100 * (last / first - 1)
     print(f"growth from pair 200 to {args.pairs}: {growth:+.1f}% (goal: within 10%)")
-    print_table(["datagen run", "shards written", "driver open fds", "RSS (MiB)"],
-                [[f"{k} shards", *v[:2], f"{v[2]:.0f}"] for k, v in dg.items()])  # fmt: skip
+    print_table(
+        ["datagen run", "shards written", "driver open fds", "RSS (MiB)"],
+        [[f"{k} shards", *v[:2], f"{v[2]:.0f}"] for k, v in dg.items()],
+    )
     return 0
 
 

@@ -43,9 +43,15 @@ def open3d_ransac(src, tgt, iters, threshold, seed):
     b = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(tgt))
     corr = o3d.utility.Vector2iVector(np.stack([np.arange(len(src))] * 2, 1).astype(np.int32))
     result = reg.registration_ransac_based_on_correspondence(
-        a, b, corr, threshold, reg.TransformationEstimationPointToPoint(), 3, [],
+        a,
+        b,
+        corr,
+        threshold,
+        reg.TransformationEstimationPointToPoint(),
+        3,
+        [],
         reg.RANSACConvergenceCriteria(max_iteration=iters, confidence=1.0),
-    )  # fmt: skip
+    )
     return np.asarray(result.transformation)
 
 
@@ -72,11 +78,15 @@ def main() -> None:
     print_table(
         ["method", "median time per pair (ms)", "median rotation error (deg)", "max error (deg)"],
         [
-            [n, f"{statistics.median(times[n]) * 1000:.2f}", f"{statistics.median(errors[n]):.3f}",
-             f"{max(errors[n]):.3f}"]
+            [
+                n,
+                f"{statistics.median(times[n]) * 1000:.2f}",
+                f"{statistics.median(errors[n]):.3f}",
+                f"{max(errors[n]):.3f}",
+            ]
             for n in times
         ],
-    )  # fmt: skip
+    )
     ratio = statistics.median(times["open3d"]) / statistics.median(times["rocnet"])
     print(
         f"\nOpen3D / rocnet median time: {ratio:.1f}x ({args.pairs} pairs, 256 matches, "

@@ -87,8 +87,9 @@ def fewer_iterations(count: int, iters=(10, 20, 30, 50, 100), top_k: int = 256) 
         f"\nK_c = {top_k} matches kept against the model's own {own} iterations, N = 768, "
         f"{count} pairs per protocol:\n"
     )
-    print_table(["protocol", "iterations", "kept (median)", "kept (worst)",
-                 "Sinkhorn time (ms)"], rows)  # fmt: skip
+    print_table(
+        ["protocol", "iterations", "kept (median)", "kept (worst)", "Sinkhorn time (ms)"], rows
+    )
 
 
 def matches(log_assignment: torch.Tensor, top_k: int, select) -> set:

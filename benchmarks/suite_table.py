@@ -45,10 +45,19 @@ def main() -> None:
         rows = [(f"RoCNet {args.names[0]}", old[key]["rocnet"])] if key in old else []
         if args.old_icp and key in old:
             rows.append((f"RoCNet {args.names[0]} + ICP", old[key]["rocnet_icp"]))
-        rows += [(f"RoCNet {args.names[1]}" + (" + ICP" if m == "rocnet_icp" else ""), new[key][m])
-                 for m in ("rocnet", "rocnet_icp") if m in new[key]]  # fmt: skip
-        rows += [(label, new[key][m]) for m, label in (("fpfh_ransac", "FPFH + RANSAC"),
-                 ("fpfh_ransac_icp", "FPFH + RANSAC + ICP")) if m in new[key]]  # fmt: skip
+        rows += [
+            (f"RoCNet {args.names[1]}" + (" + ICP" if m == "rocnet_icp" else ""), new[key][m])
+            for m in ("rocnet", "rocnet_icp")
+            if m in new[key]
+        ]
+        rows += [
+            (label, new[key][m])
+            for m, label in (
+                ("fpfh_ransac", "FPFH + RANSAC"),
+                ("fpfh_ransac_icp", "FPFH + RANSAC + ICP"),
+            )
+            if m in new[key]
+        ]
         print(markdown_table(dict(rows), COLUMNS))
 
 

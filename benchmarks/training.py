@@ -60,13 +60,18 @@ def main() -> None:
             for name, cfg in CONFIGS.items():
                 for precision in precisions if "Sinkhorn" not in name else ["fp32"]:
                     rate = steps_per_second(cfg, urls, precision, args.steps)
-                    rows.append([points, name, precision, f"{rate:.2f}",
-                                 f"{read_rate / rate:.0f}x"])  # fmt: skip
+                    rows.append(
+                        [points, name, precision, f"{rate:.2f}", f"{read_rate / rate:.0f}x"]
+                    )
     print(f"Machine: {machine()}; native bf16: {cpu_has_bf16()}\n")
-    print_table(["N", "config", "precision", "training samples per second (1 process)",
-                 "reader headroom"], rows)  # fmt: skip
-    print(f"\nReader (resampled, normalised, shuffle 16, batch 1), samples per second: "
-          f"{', '.join(read_rates)}")  # fmt: skip
+    print_table(
+        ["N", "config", "precision", "training samples per second (1 process)", "reader headroom"],
+        rows,
+    )
+    print(
+        f"\nReader (resampled, normalised, shuffle 16, batch 1), samples per second: "
+        f"{', '.join(read_rates)}"
+    )
 
 
 def steps_per_second(cfg: ModelConfig, urls: list[str], precision: str, steps: int) -> float:

@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import open3d as o3d
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
@@ -207,8 +208,6 @@ def _rotate_away(direction: np.ndarray, angle_deg: float, rng: np.random.Generat
 def visible(points: np.ndarray, camera: np.ndarray) -> np.ndarray:
     """Indices (sorted) of the points a camera at ``camera`` sees: Open3D's hidden point
     removal (Katz et al. 2007) with the radius its documentation uses (100x the distance)."""
-    import open3d as o3d
-
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points.astype(np.float64)))
     radius = 100.0 * np.linalg.norm(camera - points.mean(0))
     _, index = cloud.hidden_point_removal(camera.astype(np.float64), radius)
@@ -217,8 +216,6 @@ def visible(points: np.ndarray, camera: np.ndarray) -> np.ndarray:
 
 def surface_normals(points: np.ndarray, k: int = 16) -> np.ndarray:
     """(P, 3) unoriented PCA normals of a dense sample, for incidence angles."""
-    import open3d as o3d
-
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points.astype(np.float64)))
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(k))
     return np.asarray(cloud.normals)

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import open3d as o3d
 from scipy.spatial.transform import Rotation
 
 from rocnet.geometry import sample_surface
@@ -28,8 +29,6 @@ class Shape:
 
 
 def _primitive(kind: str, size: np.ndarray):
-    import open3d as o3d
-
     g = o3d.geometry.TriangleMesh
     if kind == "box":
         mesh = g.create_box(*size)

@@ -8,11 +8,13 @@ never sees a partial shard, and returns the shard's record for the manifest.
 from __future__ import annotations
 
 import hashlib
+import io
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import webdataset as wds
 
 from datagen.pairs import Pair, ProtocolParams, make_pair, make_real_pair
 from datagen.sources import SourceShape
@@ -56,13 +58,21 @@ def pair_sample(pair: Pair, shape: SourceShape, cfg: ModelConfig, key: str, seed
     the normals of the stored clouds too."""
     prep = prepare(pair.src, pair.tgt, cfg)
     arrays = {
-        "src.npy": pair.src, "tgt.npy": pair.tgt, "src_normals.npy": prep.src_normals,
-        "tgt_normals.npy": prep.tgt_normals, "corr.npy": pair.corr, "pose.npy": pair.transform,
-    }  # fmt: skip
+        "src.npy": pair.src,
+        "tgt.npy": pair.tgt,
+        "src_normals.npy": prep.src_normals,
+        "tgt_normals.npy": prep.tgt_normals,
+        "corr.npy": pair.corr,
+        "pose.npy": pair.transform,
+    }
     meta = {
-        **pair.meta, "shape": shape.name, "category": shape.category, "label": shape.label,
-        "seed": seed, "tags": shape.tags,
-    }  # fmt: skip
+        **pair.meta,
+        "shape": shape.name,
+        "category": shape.category,
+        "label": shape.label,
+        "seed": seed,
+        "tags": shape.tags,
+    }
     return encode_sample(key, arrays, meta)
 
 
@@ -122,8 +132,6 @@ def sha256_file(path: Path) -> str:
 
 
 def write_tar(fileobj, samples: list[dict]) -> None:
-    import webdataset as wds
-
     # mtime=0 and fixed owner: two runs with the same config give byte-identical shards.
     with wds.TarWriter(fileobj, encoder=False, mtime=0.0) as sink:
         for sample in samples:
@@ -135,8 +143,6 @@ def write_shard(out: str, name: str, samples: list[dict]) -> dict:
     ``pipe:COMMAND`` with ``{name}`` in it (the tar goes to the command's standard input, e.g.
     ``pipe:aws s3 cp - s3://bucket/shards/{name}``). Returns {name, count, sha256}."""
     if out.startswith("pipe:"):
-        import io
-
         buf = io.BytesIO()
         write_tar(buf, samples)
         data = buf.getvalue()

@@ -11,7 +11,9 @@ import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import h5py
 import numpy as np
+from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from datagen.shapes import NUM_CATEGORIES, make_shape
@@ -51,8 +53,6 @@ def fingerprint(paths: list[Path]) -> str:
 def rotational_symmetry(points: np.ndarray, tol: float = 0.01) -> bool:
     """True when the cloud maps onto itself under a rotation of 90 or 180 degrees about one of
     its principal axes (nearest-neighbour distance below ``tol`` for 99% of points)."""
-    from scipy.spatial import cKDTree
-
     centred = points - points.mean(0)
     _, vecs = np.linalg.eigh(centred.T @ centred)
     tree = cKDTree(centred)
@@ -93,8 +93,6 @@ def load_modelnet_h5(folder: str | Path, split: str = "train", num_points: int =
     """``modelnet40_ply_hdf5_2048``: ``{split}_files.txt`` lists h5 files (resolved by file name
     inside ``folder``), each with ``data`` (S, 2048, 3), ``label`` (S, 1) and optionally
     ``normal``. The first ``num_points`` points of each shape are used, as in DCP and PRNet."""
-    import h5py
-
     folder = Path(folder)
     names = _read_lines(folder / "shape_names.txt")
     shapes, skipped = [], []
@@ -201,6 +199,33 @@ def load_bunny(folder: str | Path):
         shapes.append(
             SourceShape(pts.astype(np.float32), Path(name).stem, 0, "bunny", bunny_pose(*values))
         )
+    return shapes, skipped
+
+
+@dataclass(frozen=True)
+class SourceConfig:
+    """Where a job's shapes come from (datagen, and the evaluator's generated pairs)."""
+
+    kind: str = "generated"  # one of SOURCE_KINDS
+    path: str | None = None
+    split: str = "train"  # train / test (ModelNet lists), ignored by other kinds
+    unseen_categories: bool = False  # DCP / PRNet: train on labels 0-19, test on 20-39
+    count: int = 240  # generated shapes
+    seed: int = 0  # generated shapes
+    points: int = 4096  # generated shapes: surface samples each (virtual scans want 16,384)
+
+
+def load_shapes(cfg: SourceConfig) -> tuple[list[SourceShape], Skipped]:
+    """The shapes ``cfg`` names (the test or train categories when ``unseen_categories``); no
+    usable shape is a ValueError naming the source."""
+    shapes, skipped = load_source(
+        cfg.kind, cfg.path, cfg.split, count=cfg.count, seed=cfg.seed, points=cfg.points
+    )
+    if cfg.unseen_categories:
+        shapes = unseen_categories(shapes, cfg.split)
+    if not shapes:
+        reasons = "; ".join(f"{n}: {r}" for n, r in skipped[:3])
+        raise ValueError(f"source {cfg.kind} {cfg.path or ''}: no usable shapes ({reasons})")
     return shapes, skipped
 
 

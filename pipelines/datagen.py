@@ -9,27 +9,16 @@ output location before Ray starts.
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from datagen.pairs import ALL_PROTOCOLS, ProtocolParams
-from datagen.sources import SOURCE_KINDS, fingerprint, load_source, unseen_categories
+from datagen.sources import SOURCE_KINDS, SourceConfig, fingerprint, load_shapes
+from pipelines.ray_cluster import ray_session
+from pipelines.shard_tasks import generate
 from rocnet.config import ModelConfig, config_hash, config_to_dict, load_config
 
 DEFAULT_CONFIG = Path(__file__).parent / "configs" / "datagen.yaml"
-
-
-@dataclass(frozen=True)
-class SourceConfig:
-    kind: str = "generated"  # one of datagen.sources.SOURCE_KINDS
-    path: str | None = None
-    split: str = "train"  # train / test (ModelNet lists), ignored by other kinds
-    unseen_categories: bool = False  # DCP / PRNet: train on labels 0-19, test on 20-39
-    count: int = 240  # generated shapes
-    seed: int = 0  # generated shapes
-    points: int = 4096  # generated shapes: surface samples each (virtual scans want 16,384)
 
 
 @dataclass(frozen=True)
@@ -71,19 +60,9 @@ def check_output(out: str) -> None:
 
 
 def run(cfg: DatagenConfig, progress: bool = True) -> dict:
-    import ray
-
-    from datagen.distributed import generate
-
     src = cfg.source
     check_output(cfg.out)
-    shapes, skipped = load_source(
-        src.kind, src.path, src.split, count=src.count, seed=src.seed, points=src.points
-    )
-    if src.unseen_categories:
-        shapes = unseen_categories(shapes, src.split)
-    if not shapes:
-        raise ValueError(f"source {src.kind} {src.path or ''}: no usable shapes ({skipped[:3]})")
+    shapes, skipped = load_shapes(src)
     files = [p for p in Path(src.path).rglob("*") if p.is_file()] if src.path else []
     resolved = config_to_dict(cfg)
     extra = {
@@ -93,24 +72,30 @@ def run(cfg: DatagenConfig, progress: bool = True) -> dict:
         "num_shapes": len(shapes),
         "skipped_inputs": [list(s) for s in skipped],
     }
-    started = False
-    if not ray.is_initialized():
-        address = os.environ.get("RAY_ADDRESS")
-        ray.init(
-            address=address or None,
-            num_cpus=None if address else cfg.num_cpus,
-            include_dashboard=False,
-            log_to_driver=False,
-        )
-        started = True
-    try:
+    with ray_session(cfg.num_cpus):
         return generate(
-            shapes, cfg.out, dict(cfg.protocols), cfg.pairs_per_shape, cfg.shard_size, cfg.seed,
-            cfg.params, cfg.model, extra, progress,
-        )  # fmt: skip
-    finally:
-        if started:
-            ray.shutdown()
+            shapes,
+            cfg.out,
+            dict(cfg.protocols),
+            cfg.pairs_per_shape,
+            cfg.shard_size,
+            cfg.seed,
+            cfg.params,
+            cfg.model,
+            extra,
+            progress,
+        )
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.description = (
+        "Source shapes -> pairs under the configured protocols -> webdataset shards, one Ray "
+        "task per shard. Uses RAY_ADDRESS when set, else a local Ray. Trailing key=value words "
+        "override the config, e.g. pairs_per_shape=8."
+    )
+    p.add_argument("--config", default=None, help="YAML (default: pipelines/configs/datagen.yaml)")
+    p.add_argument("--source", nargs=2, metavar=("KIND", "PATH"), help="override the source")
+    p.add_argument("--out", help="output folder, or pipe:COMMAND with {name}")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -129,9 +114,3 @@ def main(args: argparse.Namespace) -> int:
         f"{len(manifest['skipped_pairs'])} pairs skipped"
     )
     return 0
-
-
-if __name__ == "__main__":
-    from rocnet.cli import main as cli_main
-
-    sys.exit(cli_main(["datagen", *sys.argv[1:]]))

@@ -1,6 +1,6 @@
 """The main job: the whole pipeline on the embedded default, under one work directory.
 
-    python -m pipelines.demo [--config pipelines/configs/demo.yaml] [--workdir runs/demo] [k=v]
+    rocnet demo [--config pipelines/configs/demo.yaml] [--workdir runs/demo] [k=v]
 
 1. datagen: a Ray job writes train, validation and test shards of generated shapes;
 2. train: torchrun with ``nproc`` processes trains on them (DDP), tracked in MLflow, and
@@ -27,11 +27,15 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import mlflow
+import torch
 import yaml
 
 from pipelines.datagen import DatagenConfig
-from pipelines.evaluate import EvalConfig
-from pipelines.train import TrainConfig
+from pipelines.datagen import run as run_datagen
+from pipelines.evaluate import EvalConfig, evaluate, summary_table
+from pipelines.ray_cluster import ray_session
+from pipelines.train import TrainConfig, torchrun_command
 from rocnet.config import config_hash, config_to_dict, load_config
 from rocnet.io import atomic_write
 
@@ -78,14 +82,20 @@ def resolve(cfg: DemoConfig, layout: Layout) -> DemoConfig:
         for name in ("train_data", "val_data", "test_data")
     }
     train = dataclasses.replace(
-        cfg.train, train_shards=str(shards / "train"), val_shards=str(shards / "val"),
-        out_dir=str(layout.root), tracking_uri=layout.tracking_uri,
-    )  # fmt: skip
-    evaluate = dataclasses.replace(
-        cfg.evaluate, model=f"models:/{cfg.train.model_name}@candidate", data=str(shards / "test"),
-        out=str(layout.root / "report"), cache=str(layout.root / "cache"),
+        cfg.train,
+        train_shards=str(shards / "train"),
+        val_shards=str(shards / "val"),
+        out_dir=str(layout.root),
         tracking_uri=layout.tracking_uri,
-    )  # fmt: skip
+    )
+    evaluate = dataclasses.replace(
+        cfg.evaluate,
+        model=f"models:/{cfg.train.model_name}@candidate",
+        data=str(shards / "test"),
+        out=str(layout.root / "report"),
+        cache=str(layout.root / "cache"),
+        tracking_uri=layout.tracking_uri,
+    )
     return dataclasses.replace(cfg, **data, train=train, evaluate=evaluate)
 
 
@@ -105,10 +115,6 @@ def _banner(n: int, text: str) -> None:
 def stage_datagen(cfg: DemoConfig, layout: Layout, stages: dict) -> None:
     """The three shard sets on one Ray (local unless RAY_ADDRESS); a set whose manifest has
     this config's hash is complete and skipped, a partial one resumes."""
-    import ray
-
-    from pipelines.datagen import run
-
     todo = []
     for name in ("train_data", "val_data", "test_data"):
         dcfg = getattr(cfg, name)
@@ -121,22 +127,17 @@ def stage_datagen(cfg: DemoConfig, layout: Layout, stages: dict) -> None:
             todo.append(dcfg)
     if not todo:
         return
-    address = os.environ.get("RAY_ADDRESS")
-    ray.init(address=address or None, num_cpus=None if address else cfg.nproc,
-             include_dashboard=False, log_to_driver=False)  # fmt: skip
-    try:
+    with ray_session(cfg.nproc):  # one Ray for the three sets
         for dcfg in todo:
-            m = run(dcfg)
-            print(f"   {m['num_samples']} pairs in {len(m['shards'])} shards at {dcfg.out}",
-                  file=sys.stderr)  # fmt: skip
-    finally:
-        ray.shutdown()
+            m = run_datagen(dcfg)
+            print(
+                f"   {m['num_samples']} pairs in {len(m['shards'])} shards at {dcfg.out}",
+                file=sys.stderr,
+            )
     stages["datagen"] = {"done": time.time()}
 
 
 def _registered_version(name: str, run_id: str, uri: str) -> int | None:
-    import mlflow
-
     mlflow.set_tracking_uri(uri)
     try:
         versions = mlflow.MlflowClient().search_model_versions(f"name='{name}'")
@@ -149,25 +150,22 @@ def _registered_version(name: str, run_id: str, uri: str) -> int | None:
 def stage_train(cfg: DemoConfig, layout: Layout, stages: dict) -> int:
     """torchrun DDP training; skipped when the checkpoint is final and registered, resumed from
     the last checkpoint otherwise. -> the registered version."""
-    import torch
-
     t = cfg.train
     ckpt = layout.root / "checkpoints" / "last.pt"
     if ckpt.is_file():
         payload = torch.load(ckpt, weights_only=True, map_location="cpu")
-        version = _registered_version(t.model_name, payload.get("mlflow_run_id", ""),
-                                      t.tracking_uri)  # fmt: skip
+        version = _registered_version(
+            t.model_name, payload.get("mlflow_run_id", ""), t.tracking_uri
+        )
         if payload.get("step") == payload.get("total_steps") and version is not None:
-            print(f"   finished and registered as {t.model_name} v{version}: skipped",
-                  file=sys.stderr)  # fmt: skip
+            print(
+                f"   finished and registered as {t.model_name} v{version}: skipped", file=sys.stderr
+            )
             return version
         print(f"   resuming from step {payload.get('step')}", file=sys.stderr)
     config_file = layout.root / "train.yaml"
     config_file.write_text(yaml.safe_dump(config_to_dict(t), sort_keys=False))
-    script = Path(__file__).with_name("train.py")
-    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone",
-           f"--nproc-per-node={cfg.nproc}", str(script), "--config", str(config_file),
-           "--resume"]  # fmt: skip
+    cmd = torchrun_command(cfg.nproc, config_file, resume=True)
     env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1")}
     if subprocess.call(cmd, env=env) != 0:
         raise RuntimeError("training failed; rerun the same command to resume it")
@@ -182,8 +180,6 @@ def stage_train(cfg: DemoConfig, layout: Layout, stages: dict) -> int:
 def stage_evaluate(cfg: DemoConfig, layout: Layout, stages: dict, version: int) -> dict:
     """The Ray evaluator on the test shards; skipped when this version was evaluated with this
     config (its table is reused)."""
-    from pipelines.evaluate import evaluate
-
     e = cfg.evaluate
     key = {"version": version, "config_hash": config_hash(e)}
     table_file = Path(e.out) / "table.json"
@@ -192,8 +188,11 @@ def stage_evaluate(cfg: DemoConfig, layout: Layout, stages: dict, version: int) 
         print(f"   version {version} already evaluated: skipped", file=sys.stderr)
         return done | {"table": json.loads(table_file.read_text())}
     result = evaluate(e)
-    stages["evaluate"] = key | {"run_id": result["run_id"], "promoted": result["promoted"],
-                                "why": result["why"]}  # fmt: skip
+    stages["evaluate"] = key | {
+        "run_id": result["run_id"],
+        "promoted": result["promoted"],
+        "why": result["why"],
+    }
     return stages["evaluate"] | {"table": result["table"]}
 
 
@@ -210,44 +209,62 @@ def run(cfg: DemoConfig, workdir: str | Path) -> dict:
     _banner(2, f"train: torchrun, {cfg.nproc} DDP processes, {length}")
     version = stage_train(cfg, layout, stages)
     _write_stages(layout, stages)
-    _banner(3, f"evaluate: {cfg.train.model_name} v{version} against "
-               f"{', '.join(m for m in cfg.evaluate.methods if m != 'rocnet')}")  # fmt: skip
+    _banner(
+        3,
+        f"evaluate: {cfg.train.model_name} v{version} against "
+        f"{', '.join(m for m in cfg.evaluate.methods if m != 'rocnet')}",
+    )
     ev = stage_evaluate(cfg, layout, stages, version)
     _write_stages(layout, stages)
-    return {"cfg": cfg, "layout": layout, "version": version, "evaluation": ev,
-            "seconds": time.perf_counter() - t0}  # fmt: skip
+    return {
+        "cfg": cfg,
+        "layout": layout,
+        "version": version,
+        "evaluation": ev,
+        "seconds": time.perf_counter() - t0,
+    }
 
 
 def print_summary(result: dict) -> None:
-    from pipelines.evaluate import summary_table
-
     cfg, layout, ev = result["cfg"], result["layout"], result["evaluation"]
     name = cfg.train.model_name
     alias = "champion" if ev.get("promoted") else "candidate"
     print(f"\nRoCNet demo: {name} v{result['version']}, {result['seconds']:.0f} s\n")
     print(summary_table(ev["table"]))
     print(f"\npromotion to @champion: {'yes' if ev.get('promoted') else 'no'} ({ev.get('why')})")
-    print(f"report and pictures: {Path(cfg.evaluate.out) / 'report.md'} "
-          f"(figures in {Path(cfg.evaluate.out) / 'figures'})")  # fmt: skip
+    print(
+        f"report and pictures: {Path(cfg.evaluate.out) / 'report.md'} "
+        f"(figures in {Path(cfg.evaluate.out) / 'figures'})"
+    )
     uri = cfg.train.tracking_uri
     if uri.startswith("sqlite:///"):
-        print(f"MLflow UI: mlflow ui --backend-store-uri {uri} --host 127.0.0.1 --port 5000 "
-              "(then open http://127.0.0.1:5000)")  # fmt: skip
+        print(
+            f"MLflow UI: mlflow ui --backend-store-uri {uri} --host 127.0.0.1 --port 5000 "
+            "(then open http://127.0.0.1:5000)"
+        )
     else:
         print(f"MLflow: {uri}")
-    print("register two files of your own with the trained model:\n"
-          f"  MLFLOW_TRACKING_URI={uri} rocnet register a.ply b.ply "
-          f"--model models:/{name}@{alias}")  # fmt: skip
+    print(
+        "register two files of your own with the trained model:\n"
+        f"  MLFLOW_TRACKING_URI={uri} rocnet register a.ply b.ply "
+        f"--model models:/{name}@{alias}"
+    )
     print(f"outputs: {layout.root} (delete it to start from scratch)")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.description = (
+        "The whole pipeline on the embedded generated shapes (no download), under --workdir; a "
+        "rerun skips finished stages. Trailing key=value words override "
+        "pipelines/configs/demo.yaml, e.g. train.steps=200 evaluate.workers=1."
+    )
+    p.add_argument(
+        "--config", default=None, help="demo YAML (default: pipelines/configs/demo.yaml)"
+    )
+    p.add_argument("--workdir", default="runs/demo", help="where every output goes")
 
 
 def main(args: argparse.Namespace) -> int:
     cfg = load_config(DemoConfig, args.config or DEFAULT_CONFIG, args.override)
     print_summary(run(cfg, args.workdir))
     return 0
-
-
-if __name__ == "__main__":
-    from rocnet.cli import main as cli_main
-
-    sys.exit(cli_main(["demo", *sys.argv[1:]]))

@@ -17,9 +17,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import open3d as o3d
 
 from rocnet.config import PoseConfig
 from rocnet.geometry import apply_transform, compose, similarity
+from rocnet.registration import icp_refine, normaliser
 
 BASELINES = ("icp", "fpfh_ransac", "fpfh_ransac_icp", "fpfh_fgr")
 
@@ -42,8 +44,6 @@ class BaselineResult:
 
 
 def _cloud(points: np.ndarray, normal_radius: float | None = None):
-    import open3d as o3d
-
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
     if normal_radius is not None:
         pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=normal_radius, max_nn=30))
@@ -52,8 +52,6 @@ def _cloud(points: np.ndarray, normal_radius: float | None = None):
 
 def fpfh(pcd, radius: float):
     """FPFH features (33, N) of a cloud with normals."""
-    import open3d as o3d
-
     return o3d.pipelines.registration.compute_fpfh_feature(
         pcd, o3d.geometry.KDTreeSearchParamHybrid(radius=radius, max_nn=100)
     )
@@ -61,21 +59,20 @@ def fpfh(pcd, radius: float):
 
 def icp_point_to_point(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:
     """Open3D point-to-point ICP from the identity. src (N, 3), tgt (M, 3) -> (4, 4)."""
-    import open3d as o3d
-
     reg = o3d.pipelines.registration
     result = reg.registration_icp(
-        _cloud(src), _cloud(tgt), p.icp_threshold, np.eye(4),
+        _cloud(src),
+        _cloud(tgt),
+        p.icp_threshold,
+        np.eye(4),
         reg.TransformationEstimationPointToPoint(),
         reg.ICPConvergenceCriteria(max_iteration=p.icp_iters),
-    )  # fmt: skip
+    )
     return np.asarray(result.transformation)
 
 
 def _featured(src: np.ndarray, tgt: np.ndarray, p: BaselineParams):
     """Both clouds with normals (2 voxels) and their FPFH features (5 voxels); Open3D seeded."""
-    import open3d as o3d
-
     o3d.utility.random.seed(p.seed)
     a, b = _cloud(src, 2 * p.voxel), _cloud(tgt, 2 * p.voxel)
     return a, b, fpfh(a, 5 * p.voxel), fpfh(b, 5 * p.voxel)
@@ -83,25 +80,29 @@ def _featured(src: np.ndarray, tgt: np.ndarray, p: BaselineParams):
 
 def fpfh_ransac(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:
     """FPFH + mutual-filtered feature matching + Open3D RANSAC. -> (4, 4)."""
-    import open3d as o3d
-
     reg = o3d.pipelines.registration
     a, b, fa, fb = _featured(src, tgt, p)
     dist = 1.5 * p.voxel
     result = reg.registration_ransac_based_on_feature_matching(
-        a, b, fa, fb, True, dist,
-        reg.TransformationEstimationPointToPoint(False), 3,
-        [reg.CorrespondenceCheckerBasedOnEdgeLength(0.9),
-         reg.CorrespondenceCheckerBasedOnDistance(dist)],
+        a,
+        b,
+        fa,
+        fb,
+        True,
+        dist,
+        reg.TransformationEstimationPointToPoint(False),
+        3,
+        [
+            reg.CorrespondenceCheckerBasedOnEdgeLength(0.9),
+            reg.CorrespondenceCheckerBasedOnDistance(dist),
+        ],
         reg.RANSACConvergenceCriteria(p.ransac_iters, p.ransac_confidence),
-    )  # fmt: skip
+    )
     return np.asarray(result.transformation)
 
 
 def fpfh_fgr(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:
     """FPFH + Fast Global Registration (Zhou et al. 2016). -> (4, 4)."""
-    import open3d as o3d
-
     reg = o3d.pipelines.registration
     a, b, fa, fb = _featured(src, tgt, p)
     option = reg.FastGlobalRegistrationOption(maximum_correspondence_distance=1.5 * p.voxel)
@@ -118,8 +119,6 @@ def classical_register(
 ) -> BaselineResult:
     """Register src (N, 3) onto tgt (M, 3) with one of BASELINES. ``pose`` holds the ICP
     refinement settings that ``fpfh_ransac_icp`` shares with RoCNet + ICP."""
-    from rocnet.registration import icp_refine, normaliser
-
     if method not in BASELINES:
         raise ValueError(f"unknown baseline {method!r}; known: {', '.join(BASELINES)}")
     p, pose = params or BaselineParams(), pose or PoseConfig()

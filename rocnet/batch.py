@@ -13,6 +13,8 @@ import json
 from collections.abc import Iterator
 from pathlib import Path
 
+from tqdm import tqdm
+
 from rocnet.config import PoseConfig
 from rocnet.io import SUPPORTED, read_points
 from rocnet.registration import register
@@ -62,12 +64,15 @@ def done_pairs(out_dir: Path) -> set[tuple[str, str]]:
     return done
 
 
-def run_batch(pairs: list[tuple[str, str]], out_dir: str | Path, model, pose: PoseConfig,
-              progress: bool = True) -> Iterator[dict]:  # fmt: skip
+def run_batch(
+    pairs: list[tuple[str, str]],
+    out_dir: str | Path,
+    model,
+    pose: PoseConfig,
+    progress: bool = True,
+) -> Iterator[dict]:
     """Register every pair not yet in ``out_dir/results.jsonl``; yields each new JSON row
     (``{"src", "tgt", ...}`` with the result, or with ``"error"``) after appending it."""
-    from tqdm import tqdm
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     done = done_pairs(out_dir)

@@ -11,18 +11,26 @@ A sample holds lower-case keys (webdataset lower-cases them anyway):
 | ``meta.json`` | source shape, class, protocol, seed, crop and noise parameters |
 
 Arrays are ``.npy`` bytes read with ``allow_pickle=False``; nothing is ever unpickled.
+
+``webdataset`` belongs to the pipeline extra, so it is imported when a reader is built, not here.
 """
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import logging
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import torch
+
+from rocnet.geometry import apply_transform
+from rocnet.matching import dense_assignment
+from rocnet.registration import normaliser
 
 ARRAY_KEYS = ("src.npy", "tgt.npy", "src_normals.npy", "tgt_normals.npy", "corr.npy", "pose.npy")
 log = logging.getLogger(__name__)
@@ -61,9 +69,12 @@ def decode_sample(sample: dict) -> dict:
     out["meta"] = json.loads(sample["meta.json"])
     n, m = len(out["src"]), len(out["tgt"])
     shapes = {
-        "src": (n, 3), "tgt": (m, 3), "src_normals": (n, 3), "tgt_normals": (m, 3),
+        "src": (n, 3),
+        "tgt": (m, 3),
+        "src_normals": (n, 3),
+        "tgt_normals": (m, 3),
         "pose": (4, 4),
-    }  # fmt: skip
+    }
     for k, shape in shapes.items():
         if out[k].shape != shape:
             raise ValueError(f"{where}: {k} has shape {out[k].shape}, expected {shape}")
@@ -78,9 +89,6 @@ def decode_sample(sample: dict) -> dict:
 def normalise_sample(sample: dict) -> dict:
     """Put a decoded sample in the frame ``register`` uses (``rocnet.registration.normaliser``):
     each cloud centred, both scaled by one factor; the pose follows. Normals are unchanged."""
-    from rocnet.geometry import apply_transform
-    from rocnet.registration import normaliser
-
     to_src, to_tgt, scale = normaliser(sample["src"], sample["tgt"])
     out = dict(sample)
     out["src"] = apply_transform(sample["src"], to_src).astype(np.float32)
@@ -92,8 +100,6 @@ def normalise_sample(sample: dict) -> dict:
 
 def dense_gt(corr: np.ndarray, n: int, m: int) -> torch.Tensor:
     """(K, 2) true matches -> the dense (N+1, M+1) assignment the gap loss takes."""
-    from rocnet.matching import dense_assignment
-
     return dense_assignment(torch.as_tensor(corr), n, m)
 
 
@@ -191,6 +197,34 @@ def reader(
     pipeline = wds.DataPipeline(*stages)
     pipeline.stats = stats
     return pipeline
+
+
+def shard_urls(spec: str) -> tuple[list[str], dict | None]:
+    """A folder -> its shards (and manifest); a text file -> one URL per line; several folders
+    separated by commas -> all their shards, with one manifest summing theirs."""
+    if "," in spec:
+        parts = [shard_urls(s.strip()) for s in spec.split(",") if s.strip()]
+        urls = [u for part, _ in parts for u in part]
+        manifests = [m for _, m in parts]
+        if any(m is None for m in manifests):
+            return urls, None
+        joined = "+".join(m["config_hash"] for m in manifests)
+        merged = {
+            "num_samples": sum(m["num_samples"] for m in manifests),
+            "config_hash": hashlib.sha256(joined.encode()).hexdigest()[:16],
+            "parts": manifests,
+        }
+        return urls, merged
+    path = Path(spec)
+    if path.is_dir():
+        urls = sorted(str(p) for p in path.glob("shard-*.tar"))
+        if not urls:
+            raise ValueError(f"shards {spec!r}: the folder holds no shard-*.tar")
+        manifest = path / "manifest.json"
+        return urls, json.loads(manifest.read_text()) if manifest.is_file() else None
+    if path.is_file():
+        return [ln.strip() for ln in path.read_text().splitlines() if ln.strip()], None
+    raise ValueError(f"shards {spec!r}: no such folder or URL list")
 
 
 def take(batches: Iterable[dict], steps: int) -> Iterator[dict]:

@@ -21,6 +21,8 @@ from rocnet.baselines import BASELINES, BaselineParams, classical_register
 from rocnet.config import PoseConfig
 from rocnet.geometry import object_radius
 from rocnet.metrics import match_inliers, pair_errors, registration_metrics
+from rocnet.ransac import ransac_with
+from rocnet.registration import register
 
 # RoCNet with RANSAC (the paper), with SVD on all K_c matches (Table 7), refined by ICP; the
 # current champion, evaluated next to a candidate; and the oracle (ground-truth matches into
@@ -60,8 +62,10 @@ def relative_recalls(group: list[dict]) -> dict[str, float]:
     scan in metres is judged as a unit-sphere object is: keys ``recall_5deg_0.05r`` etc."""
     rot = np.array([r["rot_err"] for r in group])
     trans = np.array([r["trans_err"] / max(r.get("radius", 1.0), 1e-12) for r in group])
-    return {f"recall_{deg:g}deg_{dist:g}r": float(np.mean((rot < deg) & (trans < dist)))
-            for deg, dist in RELATIVE_RECALLS}  # fmt: skip
+    return {
+        f"recall_{deg:g}deg_{dist:g}r": float(np.mean((rot < deg) & (trans < dist)))
+        for deg, dist in RELATIVE_RECALLS
+    }
 
 
 def check_methods(methods) -> tuple[str, ...]:
@@ -82,21 +86,17 @@ def _gt_match(pair: EvalPair) -> np.ndarray:
 
 def _oracle(pair: EvalPair, pose: PoseConfig):
     """Ground-truth matches (at most K_c) through RANSAC: zero error on exact pairs."""
-    from rocnet.ransac import ransac_pose
-
     corr = pair.corr[: pose.top_k]
     if len(corr) < 3:
         return np.eye(4), False, "fewer than 3 true matches", None
-    est = ransac_pose(pair.src[corr[:, 0]], pair.tgt[corr[:, 1]], pose.ransac_iters,
-                      pose.inlier_threshold, pose.seed, pose.refine)  # fmt: skip
+    est = ransac_with(pair.src[corr[:, 0]], pair.tgt[corr[:, 1]], pose)
     return est.transform, est.success, est.reason, None
 
 
-def run_method(pair: EvalPair, method: str, models: dict, pose: PoseConfig,
-               baseline: BaselineParams):  # fmt: skip
+def run_method(
+    pair: EvalPair, method: str, models: dict, pose: PoseConfig, baseline: BaselineParams
+):
     """-> (transform (4, 4), success, reason, matches (K, 2) or None)."""
-    from rocnet.registration import register
-
     if method == "oracle":
         return _oracle(pair, pose)
     if method in BASELINES:
@@ -131,11 +131,18 @@ def evaluate_pair(
             transform = np.eye(4)
         rot, trans = pair_errors(transform[None], pair.pose[None])
         row = {
-            "pair": pair.id, "protocol": pair.protocol, "method": method, "success": bool(ok),
-            "reason": reason, "rot_err": float(rot[0]), "trans_err": float(trans[0]),
-            "seconds": seconds, "radius": object_radius(pair.src),
-            "transform": transform.ravel().tolist(), "pose": np.asarray(pair.pose).ravel().tolist(),
-        }  # fmt: skip
+            "pair": pair.id,
+            "protocol": pair.protocol,
+            "method": method,
+            "success": bool(ok),
+            "reason": reason,
+            "rot_err": float(rot[0]),
+            "trans_err": float(trans[0]),
+            "seconds": seconds,
+            "radius": object_radius(pair.src),
+            "transform": transform.ravel().tolist(),
+            "pose": np.asarray(pair.pose).ravel().tolist(),
+        }
         if matches is not None and len(matches):
             row["kc_inlier_ratio"] = inlier_ratio(pair, matches)
         if matches is not None and len(pair.corr):
@@ -191,5 +198,9 @@ def _matching(group: list[dict]) -> dict[str, float]:
     recall = correct / true if true else 0.0
     f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
     accuracy = sum(r["match_agree"] for r in group) / sum(r["match_points"] for r in group)
-    return {"match_precision": precision, "match_recall": recall, "match_f1": f1,
-            "match_accuracy": accuracy}  # fmt: skip
+    return {
+        "match_precision": precision,
+        "match_recall": recall,
+        "match_f1": f1,
+        "match_accuracy": accuracy,
+    }

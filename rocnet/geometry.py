@@ -118,9 +118,10 @@ def kabsch_triplets(src: np.ndarray, tgt: np.ndarray) -> tuple[np.ndarray, np.nd
     col_u = c * u[:, b:] + s * v[:, b:]
     col_v = c * v[:, b:] - s * u[:, b:]
     rotation = (
-        col_u[:, None] * u[None, :, :b] + col_v[:, None] * v[None, :, :b]
+        col_u[:, None] * u[None, :, :b]
+        + col_v[:, None] * v[None, :, :b]
         + n[:, None, b:] * n[None, :, :b]
-    )  # (3, 3, B)  # fmt: skip
+    )  # (3, 3, B)
     translation = centre[:, b:] - (rotation * centre[None, :, :b]).sum(1)  # (3, B)
     out = np.zeros((b, 4, 4))
     out[:, :3, :3] = rotation.transpose(2, 0, 1)

@@ -13,6 +13,9 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+import open3d as o3d
+
+from rocnet.geometry import sample_surface
 
 POINT_FORMATS = (".ply", ".pcd", ".xyz")  # read by Open3D
 ARRAY_FORMATS = (".npy", ".txt")
@@ -89,8 +92,10 @@ def validate_cloud(points, name: str = "points", min_points: int = 3) -> np.ndar
     if len(arr) < min_points:
         raise ValueError(f"{name}: {len(arr)} points, at least {min_points} are needed")
     if len(arr) > max_points():
-        raise ValueError(f"{name}: {len(arr):,} points exceed the input budget of "
-                         f"{max_points():,} ({MAX_POINTS_ENV})")  # fmt: skip
+        raise ValueError(
+            f"{name}: {len(arr):,} points exceed the input budget of "
+            f"{max_points():,} ({MAX_POINTS_ENV})"
+        )
     bad = ~np.isfinite(arr).all(axis=1)
     if bad.any():
         raise ValueError(f"{name}: {int(bad.sum())} point(s) with NaN or inf coordinates")
@@ -114,8 +119,10 @@ def read_points(path: str | Path, rng: np.random.Generator | None = None) -> np.
     if size == 0:
         raise ValueError(f"{path}: file is empty")
     if size > max_points() * BYTES_PER_POINT:
-        raise ValueError(f"{path}: {size:,} bytes, more than a cloud within the input budget of "
-                         f"{max_points():,} points ({MAX_POINTS_ENV}) can take")  # fmt: skip
+        raise ValueError(
+            f"{path}: {size:,} bytes, more than a cloud within the input budget of "
+            f"{max_points():,} points ({MAX_POINTS_ENV}) can take"
+        )
     if suffix in POINT_FORMATS:
         points = _read_open3d(path)
     elif suffix == ".npy":
@@ -128,8 +135,6 @@ def read_points(path: str | Path, rng: np.random.Generator | None = None) -> np.
 
 
 def _read_open3d(path: Path) -> np.ndarray:
-    import open3d as o3d
-
     _check_header(path)
     with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
         cloud = o3d.io.read_point_cloud(str(path), format="auto")
@@ -160,10 +165,23 @@ def _check_header(path: Path) -> None:
 
 
 _PLY_SIZES = {
-    "char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2,
-    "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
-    "double": 8, "float64": 8,
-}  # fmt: skip
+    "char": 1,
+    "uchar": 1,
+    "int8": 1,
+    "uint8": 1,
+    "short": 2,
+    "ushort": 2,
+    "int16": 2,
+    "uint16": 2,
+    "int": 4,
+    "uint": 4,
+    "int32": 4,
+    "uint32": 4,
+    "float": 4,
+    "float32": 4,
+    "double": 8,
+    "float64": 8,
+}
 
 
 def _check_ply_body(path: Path, header: str, body: bytes) -> None:
@@ -224,8 +242,6 @@ def _read_txt(path: Path) -> np.ndarray:
 
 def _read_off(path: Path, rng: np.random.Generator, samples: int = MESH_SAMPLES) -> np.ndarray:
     """OFF mesh, also the ModelNet variant whose first line is 'OFF<V> <F> <E>'."""
-    from rocnet.geometry import sample_surface
-
     try:
         tokens = path.read_text().split()
     except UnicodeDecodeError:
@@ -257,15 +273,17 @@ def _read_off(path: Path, rng: np.random.Generator, samples: int = MESH_SAMPLES)
         raise ValueError(f"{path}: {e}") from None
 
 
-def write_points(path: str | Path, points: np.ndarray, like: str | Path | None = None,
-                 transform: np.ndarray | None = None) -> None:  # fmt: skip
+def write_points(
+    path: str | Path,
+    points: np.ndarray,
+    like: str | Path | None = None,
+    transform: np.ndarray | None = None,
+) -> None:
     """Write a cloud to .ply / .pcd / .xyz (Open3D) or .npy, atomically.
 
     With ``like`` (the file the points came from, a .ply or .pcd with the same points) and
     ``transform`` (4, 4), that file's colours and normals are kept, the normals rotated with the
     points, which ``transform`` moves (``points`` is then ignored)."""
-    import open3d as o3d
-
     path = Path(path)
     suffix = path.suffix.lower()
     tmp = path.with_name(f".{path.stem}.tmp{suffix}")

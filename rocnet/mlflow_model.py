@@ -12,12 +12,14 @@ column-based, see ``rocnet.registry.signature``); a DataFrame of several rows is
 
 import mlflow
 import numpy as np
+import pandas as pd
+
+from rocnet.model import RoCNet
+from rocnet.registration import register
 
 
 class RoCNetPyfunc(mlflow.pyfunc.PythonModel):
     def load_context(self, context):
-        from rocnet.model import RoCNet
-
         self.model = RoCNet.from_checkpoint(context.artifacts["checkpoint"])
         # load_model(uri, model_config={"device": "cuda"}); default auto (CUDA when present)
         self.device = (context.model_config or {}).get("device", "auto")
@@ -25,10 +27,6 @@ class RoCNetPyfunc(mlflow.pyfunc.PythonModel):
     def predict(self, context, model_input, params=None):
         """One pair as a dict, or a DataFrame with one pair per row (what MLflow makes of a
         dict under the column signature) -> a dict, or a list of dicts for several rows."""
-        import pandas as pd
-
-        from rocnet.registration import register
-
         if isinstance(model_input, dict):
             model_input = pd.DataFrame([model_input])
         if not isinstance(model_input, pd.DataFrame) or not {"src", "tgt"} <= set(model_input):
@@ -38,14 +36,16 @@ class RoCNetPyfunc(mlflow.pyfunc.PythonModel):
             result = register(
                 _nested(row.src), _nested(row.tgt), self.model, device=self.device
             )  # register checks and converts both
-            out.append({
-                "transform": result.transform,
-                "matches": np.stack([result.src_indices, result.tgt_indices], 1),
-                "scores": result.scores,
-                "success": np.array([result.success]),
-                "fitness": np.array([result.fitness]),
-                "inlier_rmse": np.array([result.inlier_rmse]),
-            })  # fmt: skip
+            out.append(
+                {
+                    "transform": result.transform,
+                    "matches": np.stack([result.src_indices, result.tgt_indices], 1),
+                    "scores": result.scores,
+                    "success": np.array([result.success]),
+                    "fitness": np.array([result.fitness]),
+                    "inlier_rmse": np.array([result.inlier_rmse]),
+                }
+            )
         return out[0] if len(out) == 1 else out
 
 

@@ -13,6 +13,7 @@ from rocnet.attention import AngleBins, CrossAttention, GeometricSelfAttention, 
 from rocnet.config import ModelConfig, config_to_dict, from_dict
 from rocnet.descriptor import DGCNN
 from rocnet.embedding import NormalAngleEmbedding, normal_angles
+from rocnet.io import atomic_write
 from rocnet.matching import sinkhorn
 from rocnet.precision import full_precision
 
@@ -128,8 +129,6 @@ def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") 
 
 def save_checkpoint(path: str | Path, model: RoCNet, **extra) -> None:
     """Write {model, model_config, **extra} atomically (temporary file, then os.replace)."""
-    from rocnet.io import atomic_write
-
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload = {"model": model.state_dict(), "model_config": config_to_dict(model.config), **extra}

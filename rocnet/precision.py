@@ -37,8 +37,9 @@ def resolve_device(name: str) -> torch.device:
     if kind == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     if kind == "cuda" and not torch.cuda.is_available():
-        raise ValueError(f"device: {name} asked, but this process sees no CUDA GPU "
-                         f"(torch {torch.__version__})")  # fmt: skip
+        raise ValueError(
+            f"device: {name} asked, but this process sees no CUDA GPU (torch {torch.__version__})"
+        )
     return torch.device(name)
 
 
@@ -49,8 +50,9 @@ def cpu_has_bf16() -> bool:
         text = Path("/proc/cpuinfo").read_text()
     except OSError:  # not Linux: no flags to read, so no assumption
         return False
-    flags = next((ln.split(":", 1)[1].split() for ln in text.splitlines()
-                  if ln.startswith("flags")), [])  # fmt: skip
+    flags = next(
+        (ln.split(":", 1)[1].split() for ln in text.splitlines() if ln.startswith("flags")), []
+    )
     return "amx_bf16" in flags or "avx512_bf16" in flags
 
 

@@ -14,15 +14,19 @@ from pathlib import Path
 from rocnet.model import RoCNet
 
 WEIGHTS = "rocnet-small.pt"
-NOTICE = ("rocnet: no model given, using the shipped pretrained weights "
-          "(rocnet/weights/{name}, docs/model-card.md)")  # fmt: skip
+NOTICE = (
+    "rocnet: no model given, using the shipped pretrained weights "
+    "(rocnet/weights/{name}, docs/model-card.md)"
+)
 
 
 def pretrained_path() -> Path:
     path = Path(str(resources.files("rocnet.weights") / WEIGHTS))
     if not path.is_file():
-        raise ValueError(f"the shipped weights {WEIGHTS} are missing from {path.parent}; "
-                         "reinstall rocnet or pass a model")  # fmt: skip
+        raise ValueError(
+            f"the shipped weights {WEIGHTS} are missing from {path.parent}; "
+            "reinstall rocnet or pass a model"
+        )
     return path
 
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rocnet.config import PoseConfig
 from rocnet.geometry import apply_transform, kabsch, kabsch_triplets
 
 
@@ -103,3 +104,8 @@ def ransac_pose(
             break
         transform = kabsch(src[tight], tgt[tight])
     return PoseEstimate(transform, mask, success=True)
+
+
+def ransac_with(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig) -> PoseEstimate:
+    """``ransac_pose`` with the iterations, threshold, seed and refits of a PoseConfig."""
+    return ransac_pose(src, tgt, pose.ransac_iters, pose.inlier_threshold, pose.seed, pose.refine)

@@ -12,7 +12,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import open3d as o3d
 import torch
+from scipy.spatial import cKDTree
 
 from rocnet.config import ModelConfig, PoseConfig
 from rocnet.geometry import apply_transform, compose, object_radius, similarity
@@ -21,7 +23,8 @@ from rocnet.matching import mutual_max
 from rocnet.model import RoCNet
 from rocnet.normals import estimate_normals
 from rocnet.precision import autocast, resolve_device
-from rocnet.ransac import ransac_pose, svd_pose
+from rocnet.pretrained import load_pretrained
+from rocnet.ransac import ransac_with, svd_pose
 
 
 @dataclass
@@ -132,8 +135,13 @@ class Prepared:
         }
 
 
-def prepare(src: np.ndarray, tgt: np.ndarray, cfg: ModelConfig, normalize: bool = True,
-            dense: tuple[np.ndarray, np.ndarray] | None = None) -> Prepared:  # fmt: skip
+def prepare(
+    src: np.ndarray,
+    tgt: np.ndarray,
+    cfg: ModelConfig,
+    normalize: bool = True,
+    dense: tuple[np.ndarray, np.ndarray] | None = None,
+) -> Prepared:
     """Normalise (optional) and estimate normals (eq. 1). Training and ``register`` both use
     this, so the network sees at test time what it saw in training. With ``dense`` (denser
     clouds holding src and tgt, same frames), each normal is the PCA of the dense cloud around
@@ -144,8 +152,10 @@ def prepare(src: np.ndarray, tgt: np.ndarray, cfg: ModelConfig, normalize: bool 
         ns = estimate_normals(xs, cfg.normal_radius, cfg.normal_max_nn)
         nt = estimate_normals(xt, cfg.normal_radius, cfg.normal_max_nn)
     else:
-        ns, nt = (normals_at(x, apply_transform(d, t), cfg)
-                  for x, d, t in ((xs, dense[0], to_src), (xt, dense[1], to_tgt)))  # fmt: skip
+        ns, nt = (
+            normals_at(x, apply_transform(d, t), cfg)
+            for x, d, t in ((xs, dense[0], to_src), (xt, dense[1], to_tgt))
+        )
     return Prepared(
         src=xs,
         tgt=xt,
@@ -160,8 +170,6 @@ def prepare(src: np.ndarray, tgt: np.ndarray, cfg: ModelConfig, normalize: bool 
 def normals_at(points: np.ndarray, dense: np.ndarray, cfg: ModelConfig) -> np.ndarray:
     """The PCA normals of the denser cloud ``dense`` (M, 3), each taken at the dense point
     nearest to a row of ``points`` (N, 3): (N, 3)."""
-    from scipy.spatial import cKDTree
-
     _, rows = cKDTree(dense).query(points)
     return estimate_normals(dense, cfg.normal_radius, cfg.normal_max_nn)[rows]
 
@@ -198,21 +206,19 @@ def select_matches(
 def whole_clouds(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig):
     """Both whole clouds (normalised frame) thinned by the voxel grid of ``voxel_ratio``, as
     Open3D point clouds: what ICP and the quality measures work on. -> (src, tgt)"""
-    import open3d as o3d
-
     rng = np.random.default_rng(pose.seed)
     if pose.voxel_ratio > 0:
         src = src[voxel_subset(src, pose.voxel_ratio, rng)]
         tgt = tgt[voxel_subset(tgt, pose.voxel_ratio, rng)]
-    return tuple(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(c, np.float64)))
-                 for c in (src, tgt))  # fmt: skip
+    return tuple(
+        o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(c, np.float64)))
+        for c in (src, tgt)
+    )
 
 
 def quality(clouds, transform: np.ndarray, pose: PoseConfig) -> tuple[float, float]:
     """Open3D's fitness and inlier RMSE of ``transform`` at ``inlier_threshold`` on the
     ``whole_clouds`` pair -> (fitness, inlier_rmse)."""
-    import open3d as o3d
-
     a, b = clouds
     result = o3d.pipelines.registration.evaluate_registration(
         a, b, pose.inlier_threshold, np.asarray(transform, np.float64)
@@ -235,8 +241,6 @@ def icp_refine(src: np.ndarray, tgt: np.ndarray, init: np.ndarray, pose: PoseCon
 def icp_on(clouds, init: np.ndarray, pose: PoseConfig) -> np.ndarray:
     """``icp_refine`` on a ``whole_clouds`` pair already thinned (``register`` shares it with
     ``quality``)."""
-    import open3d as o3d
-
     reg = o3d.pipelines.registration
     a, b = clouds
     normals = estimate_normals(np.asarray(b.points), pose.icp_normal_radius, 128)
@@ -282,8 +286,6 @@ def register(
             f"register: unknown option(s) {sorted(overrides)}; known: {known}"
         ) from None
     if model is None:
-        from rocnet.pretrained import load_pretrained
-
         model = load_pretrained()
     if isinstance(model, str | Path):
         model = RoCNet.from_checkpoint(model)
@@ -324,16 +326,16 @@ def register(
     # 3. Pose from the matches (normalised frames), then optional ICP.
     t = time.perf_counter()
     if pose.estimator == "ransac":
-        est = ransac_pose(xs[rows], xt[cols], pose.ransac_iters, pose.inlier_threshold, pose.seed,
-                          pose.refine)  # fmt: skip
+        est = ransac_with(xs[rows], xt[cols], pose)
     else:
         est = svd_pose(xs[rows], xt[cols])
     timings["pose"] = time.perf_counter() - t
     transform, fitness, rmse = est.transform, 0.0, 0.0
     if est.success:  # ICP and the quality measures: the whole clouds (normalised), thinned once
         t = time.perf_counter()
-        clouds = whole_clouds(apply_transform(src, prep.to_src), apply_transform(tgt, prep.to_tgt),
-                              pose)  # fmt: skip
+        clouds = whole_clouds(
+            apply_transform(src, prep.to_src), apply_transform(tgt, prep.to_tgt), pose
+        )
         if pose.icp:
             transform = icp_on(clouds, transform, pose)
             timings["icp"] = time.perf_counter() - t

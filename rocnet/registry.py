@@ -1,6 +1,7 @@
 """The MLflow model registry: a pyfunc (``rocnet/mlflow_model.py``, logged from code, so nothing
 is pickled) that carries a checkpoint (state_dict + config) and registers pairs, plus listing
-versions and moving aliases. MLflow is imported only when used.
+versions and moving aliases. MLflow is imported inside the functions that use it, on purpose:
+the light install (``pip install rocnet``) has no MLflow, and ``register()`` never needs it.
 
     model = mlflow.pyfunc.load_model("models:/rocnet@candidate")
     model.predict({"src": a, "tgt": b})  # float32/float64 arrays or nested lists
@@ -13,11 +14,18 @@ import hashlib
 import os
 import re
 import shutil
+import tempfile
 from dataclasses import dataclass
+from importlib.metadata import version as installed_version
 from pathlib import Path
 
 import numpy as np
 
+from rocnet.model import load_checkpoint
+from rocnet.pretrained import WEIGHTS, pretrained_path
+
+# Where runs and models go when neither MLFLOW_TRACKING_URI nor a job's config says otherwise.
+DEFAULT_TRACKING_URI = "sqlite:///runs/mlruns.db"
 PIP_REQUIREMENTS = ("torch", "numpy", "scipy", "open3d", "mlflow", "pyyaml")
 
 
@@ -55,10 +63,14 @@ def input_example() -> dict:
     return {"src": src.astype(np.float32), "tgt": tgt.astype(np.float32)}
 
 
-def pinned_requirements() -> list[str]:
-    from importlib.metadata import version
+def default_tracking() -> None:
+    """For a command line: the tracking URI from MLFLOW_TRACKING_URI, else the local store."""
+    os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
+    os.environ.setdefault("MLFLOW_TRACKING_URI", DEFAULT_TRACKING_URI)
 
-    return [f"{name}=={version(name)}" for name in PIP_REQUIREMENTS]
+
+def pinned_requirements() -> list[str]:
+    return [f"{name}=={installed_version(name)}" for name in PIP_REQUIREMENTS]
 
 
 def log_and_register(checkpoint: str | Path, name: str, alias: str = "candidate") -> int:
@@ -112,8 +124,9 @@ def promote(name: str, version: int, alias: str = "champion") -> None:
     if not known:
         raise ValueError(f"model {name!r} is not registered")
     if version not in [r["version"] for r in known]:
-        raise ValueError(f"model {name!r} has no version {version}; versions: "
-                         f"{[r['version'] for r in known]}")  # fmt: skip
+        raise ValueError(
+            f"model {name!r} has no version {version}; versions: {[r['version'] for r in known]}"
+        )
     mlflow.MlflowClient().set_registered_model_alias(name, alias, version)
 
 
@@ -141,35 +154,38 @@ def resolve_version(uri: str) -> tuple[str, int]:
 
     m = _MODEL_URI.match(uri)
     if not m:
-        raise ValueError(f"--model {uri!r}: expected models:/NAME@ALIAS, models:/NAME/VERSION "
-                         "or a checkpoint path")  # fmt: skip
+        raise ValueError(
+            f"--model {uri!r}: expected models:/NAME@ALIAS, models:/NAME/VERSION "
+            "or a checkpoint path"
+        )
     name = m["name"]
     client = mlflow.MlflowClient()
     try:
         registered = client.get_registered_model(name)
     except mlflow.exceptions.MlflowException:
         known = sorted(r.name for r in client.search_registered_models())
-        raise ValueError(f"--model {uri}: no registered model {name!r}; "
-                         f"registered: {known or 'none'}") from None  # fmt: skip
+        raise ValueError(
+            f"--model {uri}: no registered model {name!r}; registered: {known or 'none'}"
+        ) from None
     if m["alias"]:
         aliases = dict(registered.aliases)
         if m["alias"] not in aliases:
             listed = ", ".join(f"@{a} -> v{v}" for a, v in sorted(aliases.items())) or "none"
-            raise ValueError(f"--model {uri}: {name!r} has no alias @{m['alias']}; "
-                             f"aliases: {listed}")  # fmt: skip
+            raise ValueError(
+                f"--model {uri}: {name!r} has no alias @{m['alias']}; aliases: {listed}"
+            )
         return name, int(aliases[m["alias"]])
     versions = sorted(int(v.version) for v in client.search_model_versions(f"name='{name}'"))
     if int(m["version"]) not in versions:
-        raise ValueError(f"--model {uri}: {name!r} has no version {m['version']}; "
-                         f"versions: {versions}")  # fmt: skip
+        raise ValueError(
+            f"--model {uri}: {name!r} has no version {m['version']}; versions: {versions}"
+        )
     return name, int(m["version"])
 
 
 def resolve(uri: str | Path, cache: str | Path | None = None) -> ModelRef:
     """A model URI or a checkpoint path -> a ModelRef with a local checkpoint. Registry
     versions are downloaded once into ``cache`` (default: a temporary folder)."""
-    import tempfile
-
     text = str(uri)
     if not text.startswith("models:/"):
         if not Path(text).is_file():
@@ -200,14 +216,16 @@ def import_pretrained(name: str = "rocnet-pretrained", alias: str = "pretrained"
     ``alias``, from an MLflow run that records where they came from."""
     import mlflow
 
-    from rocnet.model import load_checkpoint
-    from rocnet.pretrained import WEIGHTS, pretrained_path
-
     path = pretrained_path()
     payload = load_checkpoint(path)
     mlflow.set_experiment("rocnet-pretrained")
     with mlflow.start_run(run_name="import-pretrained"):
-        mlflow.set_tags({"source": f"rocnet/weights/{WEIGHTS}", "model_card": "docs/model-card.md",
-                         "training_run_id": str(payload.get("mlflow_run_id", ""))})  # fmt: skip
+        mlflow.set_tags(
+            {
+                "source": f"rocnet/weights/{WEIGHTS}",
+                "model_card": "docs/model-card.md",
+                "training_run_id": str(payload.get("mlflow_run_id", "")),
+            }
+        )
         mlflow.log_params({f"model.{k}": str(v) for k, v in payload["model_config"].items()})
         return log_and_register(path, name, alias)

@@ -1,6 +1,7 @@
 """The evaluation report: Markdown tables in the paper's layout, a per-pair CSV, and PNG figures
 (error CDFs, matches as in the paper's Fig. 3, before/after views), all rendered headless with
-matplotlib's Agg backend.
+matplotlib's Agg backend. matplotlib belongs to the pipeline extra, so it is imported when a
+figure is drawn (``_plt``), not with this module.
 
     paths = write_report(out_dir, rows, table, header, figures)
 """
@@ -14,7 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
+from rocnet.geometry import apply_transform
 from rocnet.io import atomic_write
+from rocnet.metrics import match_inliers
 
 PAPER_COLUMNS = (  # (metric key, header, format)
     ("rmse_r", "RMSE(R)", "{:.3f}"),
@@ -34,17 +37,32 @@ EXTRA_COLUMNS = (
     ("failures", "failures", "{:.0f}"),
     ("seconds_median", "ms / pair", "{:.0f}"),
 )
-CSV_FIELDS = ("pair", "protocol", "method", "success", "reason", "rot_err", "trans_err",
-              "seconds", "radius", "kc_inlier_ratio", "match_correct", "match_predicted",
-              "match_true")  # fmt: skip
+CSV_FIELDS = (
+    "pair",
+    "protocol",
+    "method",
+    "success",
+    "reason",
+    "rot_err",
+    "trans_err",
+    "seconds",
+    "radius",
+    "kc_inlier_ratio",
+    "match_correct",
+    "match_predicted",
+    "match_true",
+)
 
 
-def markdown_table(methods: dict[str, dict[str, float]],
-                   cols: tuple = PAPER_COLUMNS + EXTRA_COLUMNS) -> str:  # fmt: skip
+def markdown_table(
+    methods: dict[str, dict[str, float]], cols: tuple = PAPER_COLUMNS + EXTRA_COLUMNS
+) -> str:
     """{method: metrics} -> one Markdown table, "-" where a metric is missing; by default the
     paper's four columns, then ours. ``cols``: (metric key, header, format) triples."""
-    lines = ["| method | " + " | ".join(h for _, h, _ in cols) + " |",
-             "|---|" + "---:|" * len(cols)]  # fmt: skip
+    lines = [
+        "| method | " + " | ".join(h for _, h, _ in cols) + " |",
+        "|---|" + "---:|" * len(cols),
+    ]
     for method, m in methods.items():
         cells = []
         for key, _, fmt in cols:
@@ -104,8 +122,6 @@ def matches_figure(src, tgt, matches, pose, threshold: float, path: Path, title:
     """The paper's Fig. 3: src beside tgt, a line per match, green when the true pose takes the
     src point within ``threshold`` times src's radius of its match (0.05 on a unit-sphere
     object, the same fraction on a scan in metres), red otherwise."""
-    from rocnet.metrics import match_inliers
-
     plt = _plt()
     matches = np.asarray(matches, dtype=int).reshape(-1, 2)
     ok = match_inliers(src, tgt, pose, matches, threshold)
@@ -130,10 +146,10 @@ def _draw_matches(ax, src, tgt, matches: np.ndarray, ok: np.ndarray) -> None:
 
 def _draw_before_after(axes, src, tgt, transform, size: float) -> None:
     """Two panels: tgt (orange) with src (blue) as given, and with src moved by ``transform``."""
-    from rocnet.geometry import apply_transform
-
-    for ax, s, name in ((axes[0], src, "before"), (axes[1], apply_transform(src, transform),
-                                                    "after")):  # fmt: skip
+    for ax, s, name in (
+        (axes[0], src, "before"),
+        (axes[1], apply_transform(src, transform), "after"),
+    ):
         ax.scatter(*_view(tgt).T, s=size, c="tab:orange", label="tgt")
         ax.scatter(*_view(s).T, s=size, c="tab:blue", label="src")
         ax.set_title(name)
@@ -163,18 +179,17 @@ def registration_figure(src, tgt, result, path: Path, title: str) -> None:
     _draw_matches(axes[2], src, tgt, matches, np.asarray(result.inliers, bool))
     axes[2].set_title(f"{result.inlier_count}/{result.num_matches} matches kept by RANSAC")
     status = "registered" if result.success else f"no pose ({result.reason})"
-    fig.suptitle(f"{title}: {status}, fitness {result.fitness:.2f}, inlier RMSE "
-                 f"{result.inlier_rmse:.3g}")  # fmt: skip
+    fig.suptitle(
+        f"{title}: {status}, fitness {result.fitness:.2f}, inlier RMSE {result.inlier_rmse:.3g}"
+    )
     fig.tight_layout()
     _save(fig, path)
 
 
 def _save(fig, path: Path) -> None:
-    import matplotlib.pyplot as plt
-
     with atomic_write(path) as f:
         fig.savefig(f, dpi=100, format="png")
-    plt.close(fig)
+    _plt().close(fig)
 
 
 def write_report(
@@ -219,8 +234,11 @@ def write_report(
         before_after_figure(f["src"], f["tgt"], f["transform"], png, f["id"])
         md += [f"![registration {f['id']}](figures/{png.name})", ""]
         written.append(png)
-    for name, text in (("report.md", "\n".join(md) + "\n"), ("pairs.csv", per_pair_csv(rows)),
-                       ("summary.csv", summary_csv(table))):  # fmt: skip
+    for name, text in (
+        ("report.md", "\n".join(md) + "\n"),
+        ("pairs.csv", per_pair_csv(rows)),
+        ("summary.csv", summary_csv(table)),
+    ):
         with atomic_write(out / name) as f:
             f.write(text.encode())
         written.append(out / name)

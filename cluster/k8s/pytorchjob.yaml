@@ -1,4 +1,6 @@
-# Kubeflow Training Operator: DDP training, one master and N workers (torchrun inside each pod).
+# Kubeflow Training Operator: elastic DDP training, as the operator's own elastic examples set it
+# up: Worker replicas only (no Master), c10d rendezvous. The operator gives each pod the PET_*
+# variables (nnodes, rendezvous endpoint, ids) that torchrun reads; 2 to 4 pods of 8 GPUs.
 apiVersion: kubeflow.org/v1
 kind: PyTorchJob
 metadata:
@@ -10,16 +12,16 @@ spec:
     maxReplicas: 4
     maxRestarts: 3
   pytorchReplicaSpecs:
-    Master:
-      replicas: 1
+    Worker:
+      replicas: 2
       restartPolicy: OnFailure
-      template: &pod
+      template:
         spec:
           containers:
             - name: pytorch
-              image: registry.example.com/rocnet:latest   # built from this repo, CUDA torch
+              image: registry.example.com/rocnet:0.1.0-cuda   # Dockerfile, BASE=pytorch CUDA
               command: ["python", "-m", "torch.distributed.run", "--nproc-per-node=8",
-                        "pipelines/train.py", "--config", "/config/train.yaml", "--resume"]
+                        "-m", "pipelines.train", "--config", "/config/train.yaml", "--resume"]
               env:
                 - {name: MLFLOW_TRACKING_URI, value: "http://mlflow.mlflow.svc:5000"}
                 - {name: MLFLOW_DISABLE_TELEMETRY, value: "true"}
@@ -36,7 +38,3 @@ spec:
               configMap: {name: rocnet-train-config}
             - name: data
               persistentVolumeClaim: {claimName: rocnet-data}
-    Worker:
-      replicas: 1
-      restartPolicy: OnFailure
-      template: *pod

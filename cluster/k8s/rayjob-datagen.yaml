@@ -14,16 +14,21 @@ spec:
       RAY_USAGE_STATS_ENABLED: "0"
   rayClusterSpec:
     rayVersion: "2.61.0"
+    authOptions: {mode: token, secretName: rocnet-ray-auth}  # RAY_AUTH_MODE/TOKEN on every pod
     headGroupSpec:
-      rayStartParams: {dashboard-host: "127.0.0.1", num-cpus: "0"}
+      # The operator and the job submitter reach the dashboard through the head Service:
+      # bound on the pod network, behind the token and networkpolicy.yaml.
+      rayStartParams: {dashboard-host: "0.0.0.0", num-cpus: "0"}
       template:
         spec:
           containers:
             - name: ray-head
-              image: registry.example.com/rocnet:latest
-              env:
-                - name: RAY_AUTH_TOKEN
-                  valueFrom: {secretKeyRef: {name: ray-auth-token, key: token}}
+              image: registry.example.com/rocnet:0.1.0
+              volumeMounts:               # the driver checks and reads the source here
+                - {name: data, mountPath: /data}
+          volumes:
+            - name: data
+              persistentVolumeClaim: {claimName: rocnet-data}
     workerGroupSpecs:
       - groupName: cpu
         replicas: 8
@@ -34,10 +39,7 @@ spec:
           spec:
             containers:
               - name: ray-worker
-                image: registry.example.com/rocnet:latest
-                env:
-                  - name: RAY_AUTH_TOKEN
-                    valueFrom: {secretKeyRef: {name: ray-auth-token, key: token}}
+                image: registry.example.com/rocnet:0.1.0
                 volumeMounts:
                   - {name: data, mountPath: /data}
             volumes:

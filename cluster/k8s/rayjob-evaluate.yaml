@@ -17,16 +17,17 @@ spec:
       MLFLOW_DISABLE_TELEMETRY: "true"
   rayClusterSpec:
     rayVersion: "2.61.0"
+    authOptions: {mode: token, secretName: rocnet-ray-auth}  # RAY_AUTH_MODE/TOKEN on every pod
     headGroupSpec:
-      rayStartParams: {dashboard-host: "127.0.0.1", num-cpus: "0"}
+      # The operator and the job submitter reach the dashboard through the head Service:
+      # bound on the pod network, behind the token and networkpolicy.yaml.
+      rayStartParams: {dashboard-host: "0.0.0.0", num-cpus: "0"}
       template:
         spec:
           containers:
             - name: ray-head
-              image: registry.example.com/rocnet:latest
+              image: registry.example.com/rocnet:0.1.0
               env:
-                - name: RAY_AUTH_TOKEN
-                  valueFrom: {secretKeyRef: {name: ray-auth-token, key: token}}
                 - name: MLFLOW_TRACKING_URI
                   valueFrom: {secretKeyRef: {name: mlflow, key: tracking-uri}}
               volumeMounts:
@@ -44,10 +45,8 @@ spec:
           spec:
             containers:
               - name: ray-worker
-                image: registry.example.com/rocnet:latest
+                image: registry.example.com/rocnet:0.1.0
                 env:
-                  - name: RAY_AUTH_TOKEN
-                    valueFrom: {secretKeyRef: {name: ray-auth-token, key: token}}
                   - name: MLFLOW_TRACKING_URI
                     valueFrom: {secretKeyRef: {name: mlflow, key: tracking-uri}}
                   - {name: OMP_NUM_THREADS, value: "1"}

@@ -25,7 +25,7 @@ available_node_types:
       ImageId: ami-0123456789abcdef0
 head_node_type: head
 setup_commands:
-  - pip install -e ~/rocnet
+  - pip install -e '~/rocnet[pipeline]'
 head_start_ray_commands:
   - ray stop
   - RAY_USAGE_STATS_ENABLED=0 ray start --head --port=6379 --dashboard-host=127.0.0.1 --autoscaling-config=~/ray_bootstrap_config.yaml

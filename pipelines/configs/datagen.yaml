@@ -1,4 +1,5 @@
-# rocnet datagen: generated shapes (no download) -> partial + noise pairs, PRNet's protocol.
+# rocnet datagen: generated shapes (no download) -> partial + noise pairs (after PRNet; docs/data.md
+# says where it differs: each cloud gets its own noise after cropping).
 # Every key is a field of pipelines/datagen.py:DatagenConfig; override with key=value, e.g.
 #   rocnet datagen source.kind=modelnet_h5 source.path=/data/modelnet40_ply_hdf5_2048
 source:

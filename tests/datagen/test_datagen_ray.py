@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 import ray
 
-from datagen.distributed import FAIL_ONCE_ENV
-from pipelines.datagen import DatagenConfig, SourceConfig, run
+from datagen.sources import SourceConfig
+from pipelines.datagen import DatagenConfig, run
+from pipelines.faults import DATAGEN_FAIL_ONCE as FAIL_ONCE_ENV
 from rocnet.data import ReadStats, reader, take
 from rocnet.geometry import apply_transform
 
@@ -25,9 +26,11 @@ pytestmark = pytest.mark.slow
 def local_ray(tmp_path_factory):
     fail_dir = tmp_path_factory.mktemp("faults") / "armed"  # exists only while a test arms it
     ray.init(
-        num_cpus=2, include_dashboard=False, log_to_driver=False,
+        num_cpus=2,
+        include_dashboard=False,
+        log_to_driver=False,
         runtime_env={"env_vars": {FAIL_ONCE_ENV: str(fail_dir)}},
-    )  # fmt: skip
+    )
     yield fail_dir
     ray.shutdown()
 
@@ -36,8 +39,11 @@ def config(out, **kw):
     base = DatagenConfig(
         source=SourceConfig(kind="generated", count=12),
         protocols={"partial_noise": 2.0, "clean": 1.0, "low_overlap_independent": 1.0},
-        pairs_per_shape=2, shard_size=7, out=str(out), seed=11,
-    )  # fmt: skip
+        pairs_per_shape=2,
+        shard_size=7,
+        out=str(out),
+        seed=11,
+    )
     return dataclasses.replace(base, **kw)
 
 
@@ -154,9 +160,11 @@ SHARED = __import__("pathlib").Path(__file__).resolve().parents[3] / "shared" / 
 @pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/data is absent")
 def test_real_scan_pairs_from_the_bunny(local_ray, tmp_path):
     cfg = config(
-        tmp_path, source=SourceConfig(kind="bunny", path=str(SHARED / "bunny")),
-        protocols={"real": 1.0}, pairs_per_shape=1,
-    )  # fmt: skip
+        tmp_path,
+        source=SourceConfig(kind="bunny", path=str(SHARED / "bunny")),
+        protocols={"real": 1.0},
+        pairs_per_shape=1,
+    )
     manifest = run(cfg, progress=False)
     assert manifest["num_samples"] == 2  # bun000 -> bun045 and back
     assert len(manifest["skipped_inputs"]) == 8  # listed in bun.conf, not in the folder
@@ -178,8 +186,12 @@ def test_unreadable_inputs_and_too_small_shapes_are_recorded_and_skipped(local_r
         np.save(src / "good" / f"s{i}.npy", rng.normal(size=(1200, 3)))
     np.save(src / "good" / "tiny.npy", rng.normal(size=(100, 3)))  # too few for 1,024 points
     (src / "good" / "broken.ply").write_bytes(b"ply\ngarbage")
-    cfg = config(tmp_path / "out", source=SourceConfig(kind="folder", path=str(src)),
-                 protocols={"partial_noise": 1.0}, pairs_per_shape=1)  # fmt: skip
+    cfg = config(
+        tmp_path / "out",
+        source=SourceConfig(kind="folder", path=str(src)),
+        protocols={"partial_noise": 1.0},
+        pairs_per_shape=1,
+    )
     manifest = run(cfg, progress=False)
     assert manifest["num_samples"] == 3
     assert [s[0] for s in manifest["skipped_inputs"]] == ["good/broken.ply"]
@@ -191,16 +203,29 @@ def test_cli_refuses_an_unwritable_output_before_ray_starts(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     out = subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", "datagen", "--out", str(blocker / "shards")],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+        [sys.executable, "-m", "pipelines.cli", "datagen", "--out", str(blocker / "shards")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 2 and "cannot write" in out.stderr
     assert "Ray" not in out.stderr
     out = subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", "datagen", "--source", "modelnet_h5",
-         str(tmp_path / "missing"), "--out", str(tmp_path / "o")],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "pipelines.cli",
+            "datagen",
+            "--source",
+            "modelnet_h5",
+            str(tmp_path / "missing"),
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 2 and "does not exist" in out.stderr
 
 

@@ -69,8 +69,11 @@ def test_noise_lies_along_the_view_ray_and_outliers_are_a_small_share():
     # On a unit sphere, range noise along the ray moves points off the surface radially-ish.
     radial = np.linalg.norm(pair.src, axis=1) - 1.0
     assert 0.004 < radial.std() < 0.012
-    noisy = virtual_scan_pair(points, np.random.default_rng(4), ProtocolParams(num_points=512,
-                              outlier_ratio=0.1, max_translation=0.0))  # fmt: skip
+    noisy = virtual_scan_pair(
+        points,
+        np.random.default_rng(4),
+        ProtocolParams(num_points=512, outlier_ratio=0.1, max_translation=0.0),
+    )
     off = np.abs(np.linalg.norm(noisy.src, axis=1) - 1.0) > 0.05
     assert 0.03 < off.mean() < 0.15
 

@@ -19,25 +19,45 @@ from rocnet.config import ModelConfig, load_config
 pytestmark = pytest.mark.slow
 
 TINY = [
-    "train_data.source.count=6", "train_data.pairs_per_shape=2", "train_data.shard_size=4",
-    "train_data.params.num_points=128", "train_data.params.partial_points=96",
-    "val_data.source.count=2", "val_data.shard_size=2", "val_data.params.num_points=128",
-    "val_data.params.partial_points=96", "test_data.source.count=3", "test_data.shard_size=2",
-    "test_data.params.num_points=256", "test_data.params.partial_points=192",
-    "train.model.dim=32", "train.model.layers=1", "train.model.dgcnn_channels=[32]",
-    "train.model.dgcnn_k=8", "train.model.sinkhorn_iters=5", "train.steps=4",
-    "train.warmup_steps=1", "train.val_every=2", "train.val_batches=2", "train.checkpoint_every=2",
-    "evaluate.methods=[rocnet,icp]", "evaluate.figures=1",
-]  # fmt: skip
+    "train_data.source.count=6",
+    "train_data.pairs_per_shape=2",
+    "train_data.shard_size=4",
+    "train_data.params.num_points=128",
+    "train_data.params.partial_points=96",
+    "val_data.source.count=2",
+    "val_data.shard_size=2",
+    "val_data.params.num_points=128",
+    "val_data.params.partial_points=96",
+    "test_data.source.count=3",
+    "test_data.shard_size=2",
+    "test_data.params.num_points=256",
+    "test_data.params.partial_points=192",
+    "train.model.dim=32",
+    "train.model.layers=1",
+    "train.model.dgcnn_channels=[32]",
+    "train.model.dgcnn_k=8",
+    "train.model.sinkhorn_iters=5",
+    "train.steps=4",
+    "train.warmup_steps=1",
+    "train.val_every=2",
+    "train.val_batches=2",
+    "train.checkpoint_every=2",
+    "evaluate.methods=[rocnet,icp]",
+    "evaluate.figures=1",
+]
 
 
 def demo(workdir, cwd, *extra):
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     env.pop("MLFLOW_TRACKING_URI", None)
     return subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", "demo", "--workdir", str(workdir), *TINY, *extra],
-        capture_output=True, text=True, timeout=900, env=env, cwd=cwd,
-    )  # fmt: skip
+        [sys.executable, "-m", "pipelines.cli", "demo", "--workdir", str(workdir), *TINY, *extra],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        env=env,
+        cwd=cwd,
+    )
 
 
 def test_the_main_job_end_to_end_then_a_rerun_skips_every_stage(tmp_path):
@@ -86,9 +106,14 @@ def test_the_main_job_rejects_an_unknown_key(tmp_path):
     assert len(out.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("name, protocol, epochs", [
-    ("clean", "clean", 30), ("partial", "partial", 30), ("noisy", "partial_noise", 80),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "name, protocol, epochs",
+    [
+        ("clean", "clean", 30),
+        ("partial", "partial", 30),
+        ("noisy", "partial_noise", 80),
+    ],
+)
 def test_the_paper_configs_hold_the_papers_settings(name, protocol, epochs):
     """pipelines/configs/paper-*.yaml: the same job at the paper's settings (Tables 1-3)."""
     path = Path(__file__).parents[2] / "pipelines" / "configs" / f"paper-{name}.yaml"

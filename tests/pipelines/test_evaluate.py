@@ -16,9 +16,11 @@ import ray
 from datagen.pairs import ProtocolParams, make_pair
 from datagen.shapes import make_shape
 from datagen.shards import pair_sample, write_shard
-from datagen.sources import SourceShape
-from pipelines.datagen import SourceConfig
-from pipelines.evaluate import KILL_ENV, EvalConfig, decide_promotion, evaluate, generated_pairs
+from datagen.sources import SourceConfig, SourceShape
+from pipelines.eval_pairs import generated_pairs
+from pipelines.evaluate import EvalConfig, evaluate
+from pipelines.faults import EVAL_KILL_AT
+from pipelines.promotion import decide_promotion
 from rocnet import RoCNet
 from rocnet.baselines import BASELINES, classical_register
 from rocnet.config import load_config
@@ -45,8 +47,10 @@ def registry(tmp_path_factory, overfit):
     os.environ["MLFLOW_TRACKING_URI"] = uri
     mlflow.set_tracking_uri(uri)
     mlflow.set_experiment("t")
-    for name, model, alias in (("random", RoCNet(TINY), "champion"),
-                               ("overfit", overfit.model, "candidate")):  # fmt: skip
+    for name, model, alias in (
+        ("random", RoCNet(TINY), "champion"),
+        ("overfit", overfit.model, "candidate"),
+    ):
         ckpt = root / f"{name}.pt"
         save_checkpoint(ckpt, model)
         with mlflow.start_run():
@@ -61,9 +65,16 @@ def registry(tmp_path_factory, overfit):
 
 
 def config(root: Path, name: str, **kw) -> EvalConfig:
-    base = {"data": "clean,partial_noise", "pairs": 3, "params": SMALL, "workers": 2,
-            "source": SourceConfig(count=4, seed=3), "out": str(root / name), "figures": 2,
-            "tracking_uri": f"sqlite:///{root / 'mlruns.db'}"}  # fmt: skip
+    base = {
+        "data": "clean,partial_noise",
+        "pairs": 3,
+        "params": SMALL,
+        "workers": 2,
+        "source": SourceConfig(count=4, seed=3),
+        "out": str(root / name),
+        "figures": 2,
+        "tracking_uri": f"sqlite:///{root / 'mlruns.db'}",
+    }
     return EvalConfig(**{**base, **kw})
 
 
@@ -73,8 +84,9 @@ def test_oracle_matches_give_zero_error():
     pairs = [make_pair(make_shape(i, 0).points, "partial", rng, SMALL) for i in range(3)]
     rows = []
     for i, p in enumerate(pairs):
-        rows += evaluate_pair(EvalPair(str(i), "partial", p.src, p.tgt, p.transform, p.corr),
-                              ["oracle"])  # fmt: skip
+        rows += evaluate_pair(
+            EvalPair(str(i), "partial", p.src, p.tgt, p.transform, p.corr), ["oracle"]
+        )
     m = aggregate(rows)["partial"]["oracle"]
     assert m["rmse_r"] < 1e-3 and m["rmse_t"] < 1e-5 and m["recall_1deg_0.01"] == 1.0
     assert m["failures"] == 0 and m["pairs"] == 3
@@ -105,8 +117,12 @@ def test_a_failed_pair_counts_as_identity_with_its_reason():
 
 def test_two_ray_workers_evaluate_a_registered_model(registry):
     root, _ = registry
-    cfg = config(root, "run", model="models:/tiny@candidate",
-                 methods=("rocnet", "icp", "fpfh_ransac", "oracle"))  # fmt: skip
+    cfg = config(
+        root,
+        "run",
+        model="models:/tiny@candidate",
+        methods=("rocnet", "icp", "fpfh_ransac", "oracle"),
+    )
     result = evaluate(cfg, progress=False)
     assert result["model"].version == 2  # the alias was resolved to a version
     rows = result["rows"]
@@ -145,9 +161,10 @@ def test_two_ray_workers_evaluate_a_registered_model(registry):
 
 def test_a_killed_actor_loses_no_pair(registry, tmp_path, monkeypatch):
     root, _ = registry
-    monkeypatch.setenv(KILL_ENV, f"{tmp_path}:2")  # an actor SIGKILLs itself at its 2nd pair
-    cfg = config(root, "killed", model="models:/tiny/1", methods=("rocnet", "icp"), pairs=4,
-                 track=False)  # fmt: skip
+    monkeypatch.setenv(EVAL_KILL_AT, f"{tmp_path}:2")  # an actor SIGKILLs itself at its 2nd pair
+    cfg = config(
+        root, "killed", model="models:/tiny/1", methods=("rocnet", "icp"), pairs=4, track=False
+    )
     rows = evaluate(cfg, progress=False)["rows"]
     assert (tmp_path / "killed").exists()  # the kill happened
     keys = [(r["pair"], r["method"]) for r in rows]
@@ -163,8 +180,15 @@ def test_promotion_is_decided_on_the_same_pairs(registry, overfit):
     shards = root / "overfit-shards"
     shards.mkdir()
     write_shard(str(shards), "shard-000000.tar", [pair_sample(p, shape, TINY, "k0", 0)])
-    cfg = config(root, "promote", model="models:/tiny@candidate", data=str(shards),
-                 methods=("rocnet",), promote=True, promote_metric="rot_err_median")  # fmt: skip
+    cfg = config(
+        root,
+        "promote",
+        model="models:/tiny@candidate",
+        data=str(shards),
+        methods=("rocnet",),
+        promote=True,
+        promote_metric="rot_err_median",
+    )
     result = evaluate(cfg, progress=False)
     assert result["champion"] == 1 and "champion" in result["table"]["partial"]
     assert result["promoted"], result["why"]
@@ -175,9 +199,13 @@ def test_promotion_is_decided_on_the_same_pairs(registry, overfit):
 
 
 def test_decide_promotion_rules():
-    table = {"all": {"rocnet": {"recall_5deg_0.05": 0.8, "rot_err_median": 2.0},
-                     "icp": {"recall_5deg_0.05": 0.3, "rot_err_median": 9.0},
-                     "fpfh_ransac": {"recall_5deg_0.05": 0.9, "rot_err_median": 1.0}}}  # fmt: skip
+    table = {
+        "all": {
+            "rocnet": {"recall_5deg_0.05": 0.8, "rot_err_median": 2.0},
+            "icp": {"recall_5deg_0.05": 0.3, "rot_err_median": 9.0},
+            "fpfh_ransac": {"recall_5deg_0.05": 0.9, "rot_err_median": 1.0},
+        }
+    }
     ok, why = decide_promotion(table, "recall_5deg_0.05", has_champion=False)
     assert not ok and "fpfh_ransac" in why  # the best classical method wins here
     table["all"]["champion"] = {"recall_5deg_0.05": 0.7, "rot_err_median": 3.0}
@@ -195,10 +223,22 @@ def test_unknown_model_alias_or_version_is_a_clear_error(registry):
     root, uri = registry
     env = {**os.environ, "MLFLOW_TRACKING_URI": uri}
     out = subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", "evaluate", "--model", "models:/tiny@nope",
-         "--data", "clean", f"out={root / 'x'}"],
-        capture_output=True, text=True, timeout=300, env=env,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "pipelines.cli",
+            "evaluate",
+            "--model",
+            "models:/tiny@nope",
+            "--data",
+            "clean",
+            f"out={root / 'x'}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
     assert out.returncode == 2 and "@champion -> v1" in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
 
@@ -210,19 +250,40 @@ def test_downstream_use_in_fresh_processes(registry, tmp_path):
     pair = make_pair(make_shape(2, 4).points, "clean", np.random.default_rng(4), SMALL)
     np.save(tmp_path / "a.npy", pair.src)
     np.save(tmp_path / "b.npy", pair.tgt)
-    code = ("import mlflow, numpy as np; m = mlflow.pyfunc.load_model('models:/tiny@champion'); "
-            f"out = m.predict({{'src': np.load('{tmp_path}/a.npy'), "
-            f"'tgt': np.load('{tmp_path}/b.npy')}}); print(out['transform'].shape)")  # fmt: skip
-    py = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                        timeout=300, env=env, cwd=tmp_path)  # fmt: skip
+    code = (
+        "import mlflow, numpy as np; m = mlflow.pyfunc.load_model('models:/tiny@champion'); "
+        f"out = m.predict({{'src': np.load('{tmp_path}/a.npy'), "
+        f"'tgt': np.load('{tmp_path}/b.npy')}}); print(out['transform'].shape)"
+    )
+    py = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        cwd=tmp_path,
+    )
     assert py.returncode == 0 and "(4, 4)" in py.stdout, py.stderr[-2000:]
     write_points(tmp_path / "a.ply", pair.src)
     write_points(tmp_path / "b.ply", pair.tgt)
     cli = subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", "register", str(tmp_path / "a.ply"),
-         str(tmp_path / "b.ply"), "--model", "models:/tiny@champion", "--json"],
-        capture_output=True, text=True, timeout=300, env=env, cwd=tmp_path,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "pipelines.cli",
+            "register",
+            str(tmp_path / "a.ply"),
+            str(tmp_path / "b.ply"),
+            "--model",
+            "models:/tiny@champion",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        cwd=tmp_path,
+    )
     assert cli.returncode in (0, 1), cli.stderr[-2000:]  # 1: random weights may not register
     assert "tiny v1" in cli.stderr and '"transform"' in cli.stdout
 
@@ -234,16 +295,25 @@ def test_evaluate_config_rejects_unknown_methods(registry):
 
 
 def test_cli_flags_and_trailing_overrides():
+    from pipelines.cli import parse_args
     from pipelines.evaluate import cli_overrides
-    from rocnet.cli import build_parser
 
     def parse(*argv):
-        args, extra = build_parser().parse_known_args(["evaluate", *argv])
-        args.override = [x for x in extra if "=" in x]
-        return load_config(EvalConfig, None, cli_overrides(args))
+        return load_config(EvalConfig, None, cli_overrides(parse_args(["evaluate", *argv])))
 
-    cfg = parse("--model", "m.pt", "--source", "modelnet_resampled", "/d", "source.split=test",
-                "pairs=7", "--methods", "rocnet", "icp", "workers=1")  # fmt: skip
+    cfg = parse(
+        "--model",
+        "m.pt",
+        "--source",
+        "modelnet_resampled",
+        "/d",
+        "source.split=test",
+        "pairs=7",
+        "--methods",
+        "rocnet",
+        "icp",
+        "workers=1",
+    )
     assert cfg.source.kind == "modelnet_resampled" and cfg.source.path == "/d"
     assert cfg.source.split == "test" and cfg.pairs == 7 and cfg.workers == 1
     assert cfg.methods == ("rocnet", "icp") and cfg.model == "m.pt"
@@ -268,7 +338,13 @@ def test_a_gpu_asked_of_a_cluster_without_one_is_a_clear_error(registry):
     if ray.cluster_resources().get("GPU", 0):
         pytest.skip("this Ray cluster has a GPU")
     root, _ = registry
-    cfg = config(root, "gpu", model="models:/tiny@candidate", methods=("rocnet",),
-                 pose=PoseConfig(device="cuda"), track=False)  # fmt: skip
+    cfg = config(
+        root,
+        "gpu",
+        model="models:/tiny@candidate",
+        methods=("rocnet",),
+        pose=PoseConfig(device="cuda"),
+        track=False,
+    )
     with pytest.raises(ValueError, match="pose.device=cuda: the Ray cluster has no GPU"):
         evaluate(cfg, progress=False)

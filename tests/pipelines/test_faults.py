@@ -26,8 +26,12 @@ def small_disk(tmp_path):
     injected-fault tests below cover the same code paths."""
     mount = tmp_path / "disk"
     mount.mkdir()
-    ok = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mount)],
-                        capture_output=True).returncode == 0  # fmt: skip
+    ok = (
+        subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mount)], capture_output=True
+        ).returncode
+        == 0
+    )
     if not ok:
         pytest.skip("cannot mount a tmpfs here (not root?)")
     yield mount
@@ -41,10 +45,22 @@ def _no_temp_files(folder: Path) -> bool:
 def test_datagen_on_a_full_disk_fails_clearly_and_keeps_whole_shards(small_disk):
     out = small_disk / "shards"
     proc = subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", "datagen", "--out", str(out), "source.count=24",
-         "pairs_per_shape=4", "shard_size=8", "num_cpus=1"],
-        capture_output=True, text=True, timeout=600,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "pipelines.cli",
+            "datagen",
+            "--out",
+            str(out),
+            "source.count=24",
+            "pairs_per_shape=4",
+            "shard_size=8",
+            "num_cpus=1",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 1, proc.stderr[-2000:]
     last = proc.stderr.strip().splitlines()[-1]
     assert "No space left on device" in last and "complete shards are kept" in last, last
@@ -60,9 +76,17 @@ def test_datagen_on_a_full_disk_fails_clearly_and_keeps_whole_shards(small_disk)
 
 def _train_config(tmp_path: Path, out_dir: Path) -> Path:
     write_shards(tmp_path / "train", [4, 4], seed=0)
-    cfg = {"train_shards": str(tmp_path / "train"), "model": TINY_MODEL, "steps": 6,
-           "warmup_steps": 1, "checkpoint_every": 2, "log_every": 2, "register": False,
-           "out_dir": str(out_dir), "tracking_uri": f"sqlite:///{tmp_path / 'm.db'}"}  # fmt: skip
+    cfg = {
+        "train_shards": str(tmp_path / "train"),
+        "model": TINY_MODEL,
+        "steps": 6,
+        "warmup_steps": 1,
+        "checkpoint_every": 2,
+        "log_every": 2,
+        "register": False,
+        "out_dir": str(out_dir),
+        "tracking_uri": f"sqlite:///{tmp_path / 'm.db'}",
+    }
     path = tmp_path / "train.yaml"
     path.write_text(yaml.safe_dump(cfg))
     return path
@@ -75,8 +99,13 @@ def test_a_checkpoint_on_a_full_disk_fails_clearly_and_keeps_the_last_good_one(
     script = Path(__file__).parents[2] / "pipelines" / "train.py"
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     env.pop("MLFLOW_TRACKING_URI", None)
-    proc = subprocess.run([sys.executable, str(script), "--config", str(config)],
-                          capture_output=True, text=True, timeout=600, env=env)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, str(script), "--config", str(config)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=env,
+    )
     assert proc.returncode == 1, proc.stderr[-3000:]
     last = proc.stderr.strip().splitlines()[-1]
     assert "cannot be written (No space left on device)" in last, last

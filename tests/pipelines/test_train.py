@@ -58,12 +58,21 @@ def data(tmp_path_factory):
 
 def write_config(root: Path, name: str, **overrides) -> Path:
     cfg = {
-        "train_shards": str(root / "train"), "val_shards": str(root / "val"),
-        "model": TINY_MODEL, "steps": 24, "lr": 3e-3, "warmup_steps": 2, "log_every": 4,
-        "val_every": 12, "val_batches": 4, "checkpoint_every": 6,
-        "out_dir": str(root / name), "tracking_uri": f"sqlite:///{root / 'mlruns.db'}",
-        "model_name": name, **overrides,
-    }  # fmt: skip
+        "train_shards": str(root / "train"),
+        "val_shards": str(root / "val"),
+        "model": TINY_MODEL,
+        "steps": 24,
+        "lr": 3e-3,
+        "warmup_steps": 2,
+        "log_every": 4,
+        "val_every": 12,
+        "val_batches": 4,
+        "checkpoint_every": 6,
+        "out_dir": str(root / name),
+        "tracking_uri": f"sqlite:///{root / 'mlruns.db'}",
+        "model_name": name,
+        **overrides,
+    }
     path = root / f"{name}.yaml"
     path.write_text(yaml.safe_dump(cfg))
     return path
@@ -74,10 +83,23 @@ def train(root: Path, name: str, *extra: str, nproc: int = 2, timeout: int = 240
     env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true", **(env or {})}
     env.pop("MLFLOW_TRACKING_URI", None)
     return subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", "train", "--config", str(path),
-         "--nproc", str(nproc), *extra],
-        capture_output=True, text=True, timeout=timeout, env=env, cwd=root,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "pipelines.cli",
+            "train",
+            "--config",
+            str(path),
+            "--nproc",
+            str(nproc),
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+        cwd=root,
+    )
 
 
 def client(root: Path) -> mlflow.MlflowClient:
@@ -142,10 +164,18 @@ def test_unreachable_tracking_server_fails_before_training(data, tmp_path):
     }
     script = Path(__file__).parents[2] / "pipelines" / "train.py"
     out = subprocess.run(
-        [sys.executable, str(script), "--config", str(write_config(data, "unreachable")),
-         f"out_dir={tmp_path}"],
-        capture_output=True, text=True, timeout=300, env=env,
-    )  # fmt: skip
+        [
+            sys.executable,
+            str(script),
+            "--config",
+            str(write_config(data, "unreachable")),
+            f"out_dir={tmp_path}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
     assert out.returncode == 2, out.stderr[-2000:]
     assert "unreachable" in out.stderr and "127.0.0.1:9" in out.stderr
     assert not (tmp_path / "checkpoints").exists()
@@ -157,8 +187,13 @@ def test_models_list_and_promote(data):
     env = {**os.environ, "MLFLOW_TRACKING_URI": f"sqlite:///{data / 'mlruns.db'}"}
 
     def models(*args):
-        return subprocess.run([sys.executable, "-m", "rocnet.cli", "models", *args],
-                              capture_output=True, text=True, timeout=120, env=env)  # fmt: skip
+        return subprocess.run(
+            [sys.executable, "-m", "pipelines.cli", "models", *args],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            env=env,
+        )
 
     listed = models("list", "ddp")
     assert listed.returncode == 0 and "@candidate" in listed.stdout
@@ -186,13 +221,26 @@ class Server:
         import urllib.request
 
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1",
-             "--port", str(self.port),
-             "--backend-store-uri", f"sqlite:///{self.root / 'server.db'}",
-             "--artifacts-destination", str(self.root / "artifacts"), "--workers", "1"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            [
+                sys.executable,
+                "-m",
+                "mlflow",
+                "server",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(self.port),
+                "--backend-store-uri",
+                f"sqlite:///{self.root / 'server.db'}",
+                "--artifacts-destination",
+                str(self.root / "artifacts"),
+                "--workers",
+                "1",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
             env={**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true"},
-        )  # fmt: skip
+        )
         for _ in range(240):
             try:
                 with urllib.request.urlopen(f"{self.url}/health", timeout=1) as r:
@@ -227,12 +275,19 @@ def test_losing_the_tracking_server_mid_run_loses_no_metric(data, server, monkey
 
     monkeypatch.setenv("MLFLOW_TRACKING_URI", server.url)
     path = write_config(data, "outage", steps=30, log_every=2, val_every=0, checkpoint_every=0)
-    env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true",
-           "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "0", "MLFLOW_HTTP_REQUEST_TIMEOUT": "2"}  # fmt: skip
+    env = {
+        **os.environ,
+        "MLFLOW_DISABLE_TELEMETRY": "true",
+        "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "0",
+        "MLFLOW_HTTP_REQUEST_TIMEOUT": "2",
+    }
     proc = subprocess.Popen(
-        [sys.executable, "-m", "rocnet.cli", "train", "--config", str(path)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-    )  # fmt: skip
+        [sys.executable, "-m", "pipelines.cli", "train", "--config", str(path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     mlflow.set_tracking_uri(server.url)
     c = mlflow.MlflowClient()
     deadline = time.time() + 300
@@ -257,10 +312,12 @@ def test_training_against_a_tracking_server(data, mlflow_server, monkeypatch):
     monkeypatch.setenv("MLFLOW_TRACKING_URI", mlflow_server)
     path = write_config(data, "served", steps=6, val_every=0, checkpoint_every=3)
     out = subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", "train", "--config", str(path)],
-        capture_output=True, text=True, timeout=600,
+        [sys.executable, "-m", "pipelines.cli", "train", "--config", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=600,
         env={**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true"},
-    )  # fmt: skip
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     mlflow.set_tracking_uri(mlflow_server)
     c = mlflow.MlflowClient()
@@ -311,8 +368,13 @@ def test_no_secret_from_the_environment_reaches_the_run(data, tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     c = client(data)
     run = c.get_run(c.get_model_version_by_alias("secrets", "candidate").run_id)
-    texts = [json.dumps(run.data.params), json.dumps(run.data.tags), json.dumps(run.data.metrics),
-             out.stdout, out.stderr]  # fmt: skip
+    texts = [
+        json.dumps(run.data.params),
+        json.dumps(run.data.tags),
+        json.dumps(run.data.metrics),
+        out.stdout,
+        out.stderr,
+    ]
     local = Path(mlflow.artifacts.download_artifacts(run_id=run.info.run_id, dst_path=tmp_path))
     for f in local.rglob("*"):
         if f.is_file() and f.suffix in (".yaml", ".json", ".txt", ".py", ".MLmodel", ""):
@@ -330,8 +392,14 @@ def test_a_killed_rank_is_restarted_and_resumes_the_same_run_with_the_same_losse
     assert straight.returncode == 0, straight.stderr[-3000:]
     # Three restarts, as cluster/slurm/train.sbatch allows: on one host a restarted gloo group
     # can fail to connect once (a peer's port not yet listening), which costs one restart.
-    killed = train(data, "killed", *common, "--max-restarts", "3",
-                   env={"ROCNET_TRAIN_KILL_AT": f"{tmp_path}:7:1"})  # fmt: skip
+    killed = train(
+        data,
+        "killed",
+        *common,
+        "--max-restarts",
+        "3",
+        env={"ROCNET_TRAIN_KILL_AT": f"{tmp_path}:7:1"},
+    )
     assert killed.returncode == 0, killed.stderr[-3000:]
     assert (tmp_path / "killed").exists()  # the rank did die
     c = client(data)
@@ -346,8 +414,9 @@ def test_a_killed_rank_is_restarted_and_resumes_the_same_run_with_the_same_losse
     assert sorted(steps) == list(range(12))  # one run, every step once
     runs = c.search_runs([c.get_run(run_id).info.experiment_id], "params.model_name = 'killed'")
     assert [r.info.run_id for r in runs] == [run_id]  # the restart did not open a second run
-    np.testing.assert_allclose([got[s] for s in range(6, 12)], [ref[s] for s in range(6, 12)],
-                               rtol=1e-4)  # fmt: skip
+    np.testing.assert_allclose(
+        [got[s] for s in range(6, 12)], [ref[s] for s in range(6, 12)], rtol=1e-4
+    )
 
 
 def test_a_group_that_cannot_form_fails_within_its_timeout(data, tmp_path):
@@ -357,13 +426,26 @@ def test_a_group_that_cannot_form_fails_within_its_timeout(data, tmp_path):
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    env = {**os.environ, "RANK": "0", "LOCAL_RANK": "0", "WORLD_SIZE": "2",
-           "MASTER_ADDR": "127.0.0.1", "MASTER_PORT": str(port), "ROCNET_DIST_TIMEOUT": "5",
-           "MLFLOW_DISABLE_TELEMETRY": "true"}  # fmt: skip
+    env = {
+        **os.environ,
+        "RANK": "0",
+        "LOCAL_RANK": "0",
+        "WORLD_SIZE": "2",
+        "MASTER_ADDR": "127.0.0.1",
+        "MASTER_PORT": str(port),
+        "ROCNET_DIST_TIMEOUT": "5",
+        "MLFLOW_DISABLE_TELEMETRY": "true",
+    }
     script = Path(__file__).resolve().parents[2] / "pipelines" / "train.py"
     t0 = time.monotonic()
-    r = subprocess.run([sys.executable, str(script), "--config", str(path)], capture_output=True,
-                       text=True, timeout=120, env=env, cwd=tmp_path)  # fmt: skip
+    r = subprocess.run(
+        [sys.executable, str(script), "--config", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+        cwd=tmp_path,
+    )
     elapsed = time.monotonic() - t0
     assert r.returncode == 1, r.stderr[-2000:]
     last = r.stderr.strip().splitlines()[-1]
@@ -383,8 +465,15 @@ def test_fine_tuning_starts_from_the_given_weights_and_refuses_weights_that_do_n
     start = RoCNet(ModelConfig(**TINY_MODEL))
     save_checkpoint(data / "start.pt", start)
     # lr 0: the run must end exactly where it started, so it started from those weights.
-    path = write_config(data, "tuned", steps=2, lr=0.0, val_every=0, register=False,
-                        init_from=str(data / "start.pt"))  # fmt: skip
+    path = write_config(
+        data,
+        "tuned",
+        steps=2,
+        lr=0.0,
+        val_every=0,
+        register=False,
+        init_from=str(data / "start.pt"),
+    )
     assert train_in_process(load_config(TrainConfig, path)) == 0
     end = RoCNet.from_checkpoint(data / "tuned" / "checkpoints" / "last.pt")
     for k, v in start.state_dict().items():

@@ -15,9 +15,12 @@ from rocnet.model import save_checkpoint
 
 def rocnet(*args, cwd=None):
     return subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", *map(str, args)],
-        capture_output=True, text=True, cwd=cwd, timeout=300,
-    )  # fmt: skip
+        [sys.executable, "-m", "pipelines.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -45,9 +48,16 @@ def test_register_prints_the_transform(files, overfit):
 
 def test_register_json_and_aligned_output(files, overfit):
     out = rocnet(
-        "register", files / "src.ply", files / "tgt.npy", "--model", files / "model.pt",
-        "--json", "--out", files / "aligned.ply", "icp=true",
-    )  # fmt: skip
+        "register",
+        files / "src.ply",
+        files / "tgt.npy",
+        "--model",
+        files / "model.pt",
+        "--json",
+        "--out",
+        files / "aligned.ply",
+        "icp=true",
+    )
     assert out.returncode == 0, out.stderr
     result = json.loads(out.stdout)
     assert np.array(result["transform"]).shape == (4, 4) and result["success"]
@@ -67,7 +77,7 @@ def test_register_json_and_aligned_output(files, overfit):
         (lambda d: (d / "n.ply").write_bytes(b"ply\nformat ascii 1.0\n") and d / "n.ply", "header"),
         (lambda d: np.save(d / "few.npy", np.eye(4)[:, :3]) or d / "few.npy", "at least"),
     ],
-)  # fmt: skip
+)
 def test_bad_input_exits_2_with_one_line(files, make, message):
     bad = make(files)
     out = rocnet("register", bad, files / "tgt.npy", "--model", files / "model.pt")
@@ -104,8 +114,16 @@ def test_version_and_a_help_that_lists_every_setting_with_its_default():
 
 def test_a_setting_copied_from_the_help_is_accepted(files):
     """refine=[0.6,0.4] as --help prints it parses back to the default."""
-    out = rocnet("register", files / "src.ply", files / "tgt.npy", "--model",
-                 files / "model.pt", "--json", "refine=[0.6,0.4]", "icp=false")  # fmt: skip
+    out = rocnet(
+        "register",
+        files / "src.ply",
+        files / "tgt.npy",
+        "--model",
+        files / "model.pt",
+        "--json",
+        "refine=[0.6,0.4]",
+        "icp=false",
+    )
     assert out.returncode in (0, 1), out.stderr
     assert "transform" in json.loads(out.stdout)
 
@@ -131,8 +149,10 @@ def test_a_batch_reports_a_broken_file_goes_on_and_a_rerun_skips_what_is_done(fi
         "ply\nformat ascii 1.0\nelement vertex 9\nend_header\n1 2\n"
     )
     csv_path = tmp_path / "pairs.csv"
-    csv_path.write_text(f"src,tgt\n{files}/src.ply,{files}/tgt.npy\nbroken.ply,{files}/tgt.npy\n"
-                        f"{files}/src.ply,{files}/src.ply\n")  # fmt: skip
+    csv_path.write_text(
+        f"src,tgt\n{files}/src.ply,{files}/tgt.npy\nbroken.ply,{files}/tgt.npy\n"
+        f"{files}/src.ply,{files}/src.ply\n"
+    )
     out_dir = tmp_path / "out"
     model = ["--model", files / "model.pt"]
     first = rocnet("register", "--pairs", csv_path, "--out-dir", out_dir, *model)
@@ -157,11 +177,14 @@ def test_a_folder_registers_each_scan_onto_the_one_before(files, tmp_path):
     scans.mkdir()
     for i in range(3):
         shutil.copy(files / "src.ply", scans / f"scan_{i:02d}.ply")
-    out = rocnet("register", "--folder", scans, "--out-dir", tmp_path / "out", "--model",
-                 files / "model.pt")  # fmt: skip
+    out = rocnet(
+        "register", "--folder", scans, "--out-dir", tmp_path / "out", "--model", files / "model.pt"
+    )
     rows = [json.loads(line) for line in out.stdout.splitlines()]
     assert [(Path(r["src"]).name, Path(r["tgt"]).name) for r in rows] == [
-        ("scan_01.ply", "scan_00.ply"), ("scan_02.ply", "scan_01.ply")]  # fmt: skip
+        ("scan_01.ply", "scan_00.ply"),
+        ("scan_02.ply", "scan_01.ply"),
+    ]
     for r in rows:  # identical scans: the identity
         assert rotation_angle_deg(np.asarray(r["transform"])[:3, :3]) < 1.0
 
@@ -174,8 +197,15 @@ def test_register_wants_a_pair_or_a_batch(files):
 def test_viz_writes_a_picture_that_opens(files, tmp_path):
     import matplotlib.image
 
-    out = rocnet("register", files / "src.ply", files / "tgt.npy", "--model", files / "model.pt",
-                 "--viz", tmp_path / "result.png")  # fmt: skip
+    out = rocnet(
+        "register",
+        files / "src.ply",
+        files / "tgt.npy",
+        "--model",
+        files / "model.pt",
+        "--viz",
+        tmp_path / "result.png",
+    )
     assert out.returncode in (0, 1), out.stderr
     image = matplotlib.image.imread(tmp_path / "result.png")
     assert image.shape[0] > 300 and image.shape[1] > 900
@@ -189,8 +219,16 @@ def test_out_keeps_the_source_files_colours_and_moves_its_normals(files, tmp_pat
     src.estimate_normals()
     src.colors = o3d.utility.Vector3dVector(np.random.default_rng(0).random((len(src.points), 3)))
     o3d.io.write_point_cloud(str(tmp_path / "src.ply"), src)
-    out = rocnet("register", tmp_path / "src.ply", files / "tgt.npy", "--model",
-                 files / "model.pt", "--json", "--out", tmp_path / "moved.ply")  # fmt: skip
+    out = rocnet(
+        "register",
+        tmp_path / "src.ply",
+        files / "tgt.npy",
+        "--model",
+        files / "model.pt",
+        "--json",
+        "--out",
+        tmp_path / "moved.ply",
+    )
     assert out.returncode in (0, 1), out.stderr
     t = np.asarray(json.loads(out.stdout)["transform"])
     moved = o3d.io.read_point_cloud(str(tmp_path / "moved.ply"))
@@ -198,5 +236,6 @@ def test_out_keeps_the_source_files_colours_and_moves_its_normals(files, tmp_pat
     np.testing.assert_allclose(
         np.asarray(moved.points), np.asarray(src.points) @ t[:3, :3].T + t[:3, 3], atol=1e-5
     )
-    np.testing.assert_allclose(np.asarray(moved.normals),
-                               np.asarray(src.normals) @ t[:3, :3].T, atol=1e-5)  # fmt: skip
+    np.testing.assert_allclose(
+        np.asarray(moved.normals), np.asarray(src.normals) @ t[:3, :3].T, atol=1e-5
+    )

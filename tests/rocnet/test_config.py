@@ -16,8 +16,11 @@ def test_yaml_and_overrides(tmp_path):
 def test_nested_sections_and_dotted_overrides(tmp_path):
     path = tmp_path / "demo.yaml"
     path.write_text("train:\n  steps: 10\n  model:\n    dim: 32\n")
-    cfg = load_config(DemoConfig, path, ["train.model.layers=2", "evaluate.pose.icp=true",
-                                         "evaluate.pose.refine=[0.5]"])  # fmt: skip
+    cfg = load_config(
+        DemoConfig,
+        path,
+        ["train.model.layers=2", "evaluate.pose.icp=true", "evaluate.pose.refine=[0.5]"],
+    )
     assert cfg.train.steps == 10 and cfg.train.model.dim == 32 and cfg.train.model.layers == 2
     assert cfg.evaluate.pose.icp and cfg.evaluate.pose.refine == (0.5,)
 

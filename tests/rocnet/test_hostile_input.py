@@ -15,8 +15,9 @@ from rocnet.io import MAX_POINTS_ENV, SUPPORTED, read_points, validate_cloud
 from tests.helpers import TINY
 
 MODEL = RoCNet(TINY).eval()
-SETTINGS = settings(max_examples=40, deadline=None,
-                    suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+SETTINGS = settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 
 
 def _valid(result) -> None:
@@ -72,8 +73,10 @@ def test_other_dtypes_are_accepted_or_refused_clearly(dtype):
         assert "src" in str(e) or "tgt" in str(e)
 
 
-@pytest.mark.parametrize("bad", [np.array([["a", "b", "c"]] * 8), np.ones((8, 3), complex),
-                                 [[1, 2], [3]], {"x": 1}, None])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad",
+    [np.array([["a", "b", "c"]] * 8), np.ones((8, 3), complex), [[1, 2], [3]], {"x": 1}, None],
+)
 def test_non_numeric_input_is_a_value_error(bad):
     with pytest.raises(ValueError, match="src"):
         register(bad, np.zeros((8, 3)), MODEL)
@@ -106,18 +109,27 @@ def test_a_cloud_over_the_input_budget_is_refused_naming_the_limit(monkeypatch, 
         read_points(big)
 
 
-@pytest.mark.parametrize("content, message", [
-    (b"", "empty"), (b"ply\nformat ascii 1.0\nelement vertex 5\n", "end_header"),
-    (b"\x93NUMPY garbage", "npy"), (b"OFF\n3 1 0\n0 0 0\n", "OFF"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (b"", "empty"),
+        (b"ply\nformat ascii 1.0\nelement vertex 5\n", "end_header"),
+        (b"\x93NUMPY garbage", "npy"),
+        (b"OFF\n3 1 0\n0 0 0\n", "OFF"),
+    ],
+)
 def test_the_cli_exits_2_with_one_line_for_hostile_files(tmp_path, content, message):
     suffix = {"empty": ".ply", "end_header": ".ply", "npy": ".npy", "OFF": ".off"}[message]
     bad = tmp_path / f"bad{suffix}"
     bad.write_bytes(content)
     good = tmp_path / "good.npy"
     np.save(good, np.random.default_rng(0).normal(size=(64, 3)))
-    out = subprocess.run([sys.executable, "-m", "rocnet.cli", "register", str(bad), str(good)],
-                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-m", "pipelines.cli", "register", str(bad), str(good)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 2, out.stderr
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and str(bad) in lines[0], out.stderr

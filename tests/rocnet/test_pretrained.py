@@ -35,15 +35,26 @@ def test_the_shipped_weights_register_held_back_pairs_as_the_card_claims():
 
 
 def test_register_without_a_model_in_a_fresh_process(tmp_path):
-    pair = make_pair(load_generated(1, seed=6)[0][0].points, "partial_noise",
-                     np.random.default_rng(1))  # fmt: skip
+    pair = make_pair(
+        load_generated(1, seed=6)[0][0].points, "partial_noise", np.random.default_rng(1)
+    )
     write_points(tmp_path / "a.ply", pair.src)
     write_points(tmp_path / "b.ply", pair.tgt)
     out = subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", "register", str(tmp_path / "a.ply"),
-         str(tmp_path / "b.ply"), "--json"],
-        capture_output=True, text=True, timeout=300, cwd=tmp_path,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "pipelines.cli",
+            "register",
+            str(tmp_path / "a.ply"),
+            str(tmp_path / "b.ply"),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr
     assert out.stderr.count("shipped pretrained weights") == 1
     assert '"transform"' in out.stdout
@@ -52,21 +63,32 @@ def test_register_without_a_model_in_a_fresh_process(tmp_path):
 def test_import_pretrained_gives_a_version_that_evaluate_loads(tmp_path):
     import ray
 
-    from pipelines.datagen import SourceConfig
+    from datagen.sources import SourceConfig
     from pipelines.evaluate import EvalConfig, evaluate
 
     uri = f"sqlite:///{tmp_path / 'mlruns.db'}"
     env = {**os.environ, "MLFLOW_TRACKING_URI": uri}
     out = subprocess.run(
-        [sys.executable, "-m", "rocnet.cli", "models", "import-pretrained"],
-        capture_output=True, text=True, timeout=300, env=env, cwd=tmp_path,
-    )  # fmt: skip
+        [sys.executable, "-m", "pipelines.cli", "models", "import-pretrained"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr
     assert "rocnet-pretrained v1 @pretrained" in out.stdout
     mlflow.set_tracking_uri(uri)
-    cfg = EvalConfig(model="models:/rocnet-pretrained@pretrained", data="partial_noise", pairs=2,
-                     source=SourceConfig(count=2, seed=8), methods=("rocnet",), workers=1,
-                     out=str(tmp_path / "report"), tracking_uri=uri)  # fmt: skip
+    cfg = EvalConfig(
+        model="models:/rocnet-pretrained@pretrained",
+        data="partial_noise",
+        pairs=2,
+        source=SourceConfig(count=2, seed=8),
+        methods=("rocnet",),
+        workers=1,
+        out=str(tmp_path / "report"),
+        tracking_uri=uri,
+    )
     ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
     try:
         result = evaluate(cfg, progress=False)

@@ -69,9 +69,11 @@ def test_inlier_ratio_and_relative_recall_are_measured_in_object_radii():
     wrong = np.stack([np.arange(50), np.roll(np.arange(50), 7)], 1)
     assert inlier_ratio(pair, right, 0.05) == 1.0
     assert inlier_ratio(pair, np.concatenate([right, wrong]), 0.05) == pytest.approx(0.5, abs=0.05)
-    rows = [{"rot_err": 0.5, "trans_err": 0.004 * r, "radius": r},
-            {"rot_err": 3.0, "trans_err": 0.03 * r, "radius": r},
-            {"rot_err": 3.0, "trans_err": 0.2 * r, "radius": r}]  # fmt: skip
+    rows = [
+        {"rot_err": 0.5, "trans_err": 0.004 * r, "radius": r},
+        {"rot_err": 3.0, "trans_err": 0.03 * r, "radius": r},
+        {"rot_err": 3.0, "trans_err": 0.2 * r, "radius": r},
+    ]
     rec = relative_recalls(rows)
     assert rec["recall_1deg_0.01r"] == pytest.approx(1 / 3)
     assert rec["recall_5deg_0.05r"] == pytest.approx(2 / 3)

@@ -111,8 +111,10 @@ def test_the_registered_model_loads_in_a_fresh_venv_with_only_its_requirements(t
     python = str(venv / "bin" / "python")
     pip = subprocess.run(
         [python, "-m", "pip", "install", "-q", "-r", str(Path(local) / "requirements.txt")],
-        capture_output=True, text=True, timeout=900,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert pip.returncode == 0, pip.stderr[-2000:]
     p = pair(11)
     np.save(tmp_path / "a.npy", p.src.astype(np.float32))
@@ -125,8 +127,9 @@ def test_the_registered_model_loads_in_a_fresh_venv_with_only_its_requirements(t
         "np.save('transform.npy', out['transform'])\n"
     )
     env = {k: v for k, v in __import__("os").environ.items() if k != "PYTHONPATH"}
-    run = subprocess.run([python, "-c", script], capture_output=True, text=True, timeout=300,
-                         cwd=tmp_path, env=env)  # fmt: skip
+    run = subprocess.run(
+        [python, "-c", script], capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env
+    )
     assert run.returncode == 0, run.stderr[-2000:]
     rot, _ = pair_errors(np.load(tmp_path / "transform.npy")[None], p.transform[None])
     assert rot[0] < 5.0
@@ -136,8 +139,9 @@ def test_the_device_is_a_model_config_setting(registered):
     on_cpu = mlflow.pyfunc.load_model(URI, model_config={"device": "cpu"})
     p = pair(11)
     out = on_cpu.predict({"src": p.src, "tgt": p.tgt})
-    np.testing.assert_allclose(out["transform"], registered.predict(
-        {"src": p.src, "tgt": p.tgt})["transform"], atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        out["transform"], registered.predict({"src": p.src, "tgt": p.tgt})["transform"], atol=1e-9
+    )
     assert 0 < out["fitness"][0] <= 1
     if not torch.cuda.is_available():
         on_gpu = mlflow.pyfunc.load_model(URI, model_config={"device": "cuda"})

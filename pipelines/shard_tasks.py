@@ -1,7 +1,7 @@
 """The Ray fan-out of datagen: one task per shard, retried, resumable, with a manifest.
 
-``generate(cfg, shapes, skipped_inputs, fingerprint)`` runs on whatever Ray it finds
-(``RAY_ADDRESS`` or a local one started by the caller). A shard that already exists with its
+``generate(shapes, out, protocol weights, ...)`` runs on the Ray the caller connected to
+(``pipelines.ray_cluster``). A shard that already exists with its
 record beside it is complete (shards are renamed into place only when whole) and is skipped, so a
 run killed at any point resumes without duplicates.
 """
@@ -9,8 +9,6 @@ run killed at any point resumes without duplicates.
 from __future__ import annotations
 
 import json
-import os
-import signal
 import time
 from pathlib import Path
 
@@ -20,13 +18,9 @@ from tqdm import tqdm
 
 from datagen.pairs import ProtocolParams
 from datagen.shards import plan, shard_samples, shard_seed, write_shard, write_tar
+from pipelines import faults
 from rocnet.config import ModelConfig
 from rocnet.io import JobError, atomic_write
-
-# Fault-injection hook for tests: when this variable names an existing folder, the first attempt
-# of each shard task leaves a marker there, writes half of its shard and SIGKILLs its own worker
-# process in the middle of the write, as a lost node would.
-FAIL_ONCE_ENV = "ROCNET_DATAGEN_FAIL_ONCE"
 
 
 def _record_path(out: str, name: str) -> Path:
@@ -45,15 +39,12 @@ def shard_task(shapes, items, index: int, seed: int, out: str, params, cfg) -> d
     with threadpool_limits(1):
         samples, skipped = shard_samples(shapes, items, index, seed, params, cfg)
     name = f"shard-{index:06d}.tar"
-    fail_dir = os.environ.get(FAIL_ONCE_ENV)
-    if fail_dir and Path(fail_dir).is_dir() and not out.startswith("pipe:"):
-        marker = Path(fail_dir) / f"attempt-{index}"
-        if not marker.exists():
-            marker.touch()
-            with atomic_write(Path(out) / name) as f:  # half a shard, then the worker dies
-                write_tar(f, samples[: max(1, len(samples) // 2)])
-                f.flush()
-                os.kill(os.getpid(), signal.SIGKILL)
+    fail_dir = faults.datagen_fail_dir()
+    if fail_dir and not out.startswith("pipe:") and faults.first_time(fail_dir, f"attempt-{index}"):
+        with atomic_write(Path(out) / name) as f:  # half a shard, then the worker dies
+            write_tar(f, samples[: max(1, len(samples) // 2)])
+            f.flush()
+            faults.die()
     record = write_shard(out, name, samples)
     record.update(seed=shard_seed(seed, index), skipped=skipped)
     if not out.startswith("pipe:"):
@@ -93,8 +84,9 @@ def generate(
         for index, items in todo
     }
     t0 = time.perf_counter()
-    bar = tqdm(total=len(shards), initial=len(records), desc="datagen", unit="shard",
-               disable=not progress)  # fmt: skip
+    bar = tqdm(
+        total=len(shards), initial=len(records), desc="datagen", unit="shard", disable=not progress
+    )
     pairs, failed = 0, []
     while pending:
         done, _ = ray.wait(list(pending), num_returns=1)
@@ -104,8 +96,10 @@ def generate(
                 record = ray.get(ref)
             except ray.exceptions.RayError as e:  # retried 3 times already: give up on it
                 cause = getattr(e, "cause", None) or e
-                failed.append(f"shard-{index:06d}.tar: {type(cause).__name__}: "
-                              f"{' '.join(str(cause).split())[:200]}")  # fmt: skip
+                failed.append(
+                    f"shard-{index:06d}.tar: {type(cause).__name__}: "
+                    f"{' '.join(str(cause).split())[:200]}"
+                )
                 continue
             records[index] = record
             pairs += record["count"]
@@ -113,9 +107,11 @@ def generate(
             bar.set_postfix(pairs_per_s=f"{pairs / (time.perf_counter() - t0):.1f}")
     bar.close()
     if failed:  # the complete shards stay (renamed into place only when whole): rerun resumes
-        raise JobError(f"{len(failed)} of {len(shards)} shards failed after retries "
-                       f"({failed[0]}); the {len(records)} complete shards are kept and a rerun "
-                       "resumes from them")  # fmt: skip
+        raise JobError(
+            f"{len(failed)} of {len(shards)} shards failed after retries "
+            f"({failed[0]}); the {len(records)} complete shards are kept and a rerun "
+            "resumes from them"
+        )
     ordered = [records[i] for i in range(len(shards))]
     manifest = {
         **manifest_extra,
