@@ -35,13 +35,20 @@ class Evaluator:
         }
         self.methods, self.pose, self.baseline = methods, pose, baseline
         self.count = 0
+        self.node_id = ray.get_runtime_context().get_node_id()
+        self.node_id = ray.get_runtime_context().get_node_id()
+
+    def ready(self) -> str:
+        """Answers once the models are loaded: the node this actor runs on."""
+        return self.node_id
 
     def evaluate(self, pair: EvalPair, keep_matches: bool) -> list[dict]:
         self.count += 1
         faults.eval_pair(self.count)
-        return evaluate_pair(
+        rows = evaluate_pair(
             pair, self.methods, self.models, self.pose, self.baseline, keep_matches
         )
+        return [r | {"node_id": self.node_id} for r in rows]
 
 
 def actor_options(workers: int, device: str) -> dict:
@@ -66,58 +73,86 @@ def run_pairs(
     total: int | None = None,
 ) -> tuple[list[dict], list[dict]]:
     """Spread pairs over ``cfg.workers`` actors (``cfg``: an EvalConfig) -> (result rows, the
-    first ``cfg.figures`` pairs with their results, for the report's pictures)."""
+    first ``cfg.figures`` pairs with their results, for the report's pictures).
+
+    A dead actor's pairs go back in the queue for the live actors, and a replacement actor is
+    started; it gets pairs once it is up (on a cluster that lost a node it may never be: the
+    others finish the run, and it is dropped at the end)."""
     actor_cls = ray.remote(**actor_options(cfg.workers, cfg.pose.device))(Evaluator)
 
     def new_actor():
         return actor_cls.remote(refs, cfg.methods, cfg.pose, cfg.baseline, tracking_uri)
 
-    actors = [new_actor() for _ in range(cfg.workers)]
+    live: list = []
+    starting = {}  # ready ping -> actor
+    for _ in range(cfg.workers):
+        actor = new_actor()
+        starting[actor.ready.remote()] = actor
     results: dict[str, list[dict]] = {}
     figures: list[dict] = []
     retry: list[EvalPair] = []
-    inflight: dict = {}
+    inflight: dict = {}  # result ref -> (actor, pair)
     source = iter(pairs)
     bar = tqdm(total=total, desc="evaluate", unit="pair", disable=not progress)
     figure_ids: set[str] = set()
     attempts: dict[str, int] = {}
+    exhausted = False
+    start_failures = 0
 
-    def submit(actor) -> None:
-        pair = retry.pop() if retry else next(source, None)
-        if pair is None:
-            return
-        keep = len(figure_ids) < cfg.figures and pair.id not in results
-        if keep:
-            figure_ids.add(pair.id)
-        inflight[actor.evaluate.remote(pair, keep)] = (actor, pair)
+    def top_up() -> None:
+        """Every live actor gets up to IN_FLIGHT pairs, retried pairs first."""
+        nonlocal exhausted
+        for actor in live:
+            while sum(a is actor for a, _ in inflight.values()) < IN_FLIGHT:
+                pair = retry.pop() if retry else None if exhausted else next(source, None)
+                if pair is None:
+                    exhausted = True
+                    return
+                keep = len(figure_ids) < cfg.figures and pair.id not in results
+                if keep:
+                    figure_ids.add(pair.id)
+                inflight[actor.evaluate.remote(pair, keep)] = (actor, pair)
 
-    for actor in actors:
-        for _ in range(IN_FLIGHT):
-            submit(actor)
-    while inflight:
-        done, _ = ray.wait(list(inflight), num_returns=1)
-        actor, pair = inflight.pop(done[0])
+    while inflight or retry or not exhausted:
+        if not live and not starting:
+            raise RuntimeError("evaluate: every actor died and none can be started")
+        done, _ = ray.wait([*inflight, *starting], num_returns=1)
+        ref = done[0]
+        if ref in starting:
+            actor = starting.pop(ref)
+            try:
+                ray.get(ref)
+                live.append(actor)
+            except RayActorError as e:  # died while starting (its node, or loading the model)
+                start_failures += 1
+                if start_failures >= MAX_ATTEMPTS * cfg.workers:
+                    raise RuntimeError(f"evaluate: actors keep failing to start ({e})") from e
+                retry_actor = new_actor()
+                starting[retry_actor.ready.remote()] = retry_actor
+            top_up()
+            continue
+        actor, pair = inflight.pop(ref)
         try:
-            rows = ray.get(done[0])
-        except RayActorError as e:  # the actor (or its node) died: a new actor, the pair again
+            rows = ray.get(ref)
+        except RayActorError as e:  # the actor (or its node) died: its pairs go to the others
             attempts[pair.id] = attempts.get(pair.id, 0) + 1
             if attempts[pair.id] >= MAX_ATTEMPTS:
                 raise RuntimeError(f"pair {pair.id}: its actor died {MAX_ATTEMPTS} times") from e
             bar.write(f"evaluate: an actor died; pair {pair.id} goes to another")
             retry.append(pair)
-            if actor in actors:
-                actors[actors.index(actor)] = actor = new_actor()
-            else:
-                actor = actors[attempts[pair.id] % len(actors)]
+            if actor in live:
+                live.remove(actor)
+                replacement = new_actor()
+                starting[replacement.ready.remote()] = replacement
         else:
             if pair.id not in results:  # keyed by pair: never counted twice
                 results[pair.id] = rows
                 bar.update(1)
                 if pair.id in figure_ids:
                     figures.append(figure(pair, rows))
-        submit(actor)
+        top_up()
     bar.close()
-    for a in actors:
+    for a in [*live, *starting.values()]:
         ray.kill(a)
     return [r for rows in results.values() for r in rows], figures
 

@@ -46,7 +46,8 @@ def shard_task(shapes, items, index: int, seed: int, out: str, params, cfg) -> d
             f.flush()
             faults.die()
     record = write_shard(out, name, samples)
-    record.update(seed=shard_seed(seed, index), skipped=skipped)
+    node = ray.get_runtime_context().get_node_id()  # where it ran: a multi-node run shows both
+    record.update(seed=shard_seed(seed, index), skipped=skipped, node_id=node)
     if not out.startswith("pipe:"):
         _write_json(_record_path(out, name), record)
     return record
@@ -115,7 +116,9 @@ def generate(
     ordered = [records[i] for i in range(len(shards))]
     manifest = {
         **manifest_extra,
-        "shards": [{k: r[k] for k in ("name", "count", "sha256", "seed")} for r in ordered],
+        "shards": [
+            {k: r.get(k) for k in ("name", "count", "sha256", "seed", "node_id")} for r in ordered
+        ],
         "num_samples": sum(r["count"] for r in ordered),
         "skipped_pairs": [s for r in ordered for s in r.get("skipped", [])],
         "resumed_shards": len(shards) - len(todo),

@@ -83,6 +83,11 @@ class PoseConfig:
     # PCA normals of the N-point subsample, as in training ("subsample"), or of the voxel-thinned
     # whole cloud at each subsample point ("dense"; measured in docs/method.md)
     normals: str = "subsample"
+    # ``success`` (exit status 0) needs a RANSAC pose whose fitness (Open3D's, on the whole
+    # clouds) and share of K_c matches kept as inliers reach these; 0 turns a test off.
+    # Calibrated on validation pairs (docs/evaluation.md, "When a result is a success").
+    min_fitness: float = 0.4
+    min_match_inliers: float = 0.3
 
     def __post_init__(self) -> None:
         _check(self.top_k >= 3, "top_k must be >= 3")
@@ -98,6 +103,8 @@ class PoseConfig:
         )
         _check(self.precision in ("fp32", "bf16", "auto"), "precision: fp32, bf16 or auto")
         _check(self.device.split(":")[0] in ("auto", "cpu", "cuda"), "device: auto, cpu or cuda")
+        _check(0 <= self.min_fitness <= 1, "min_fitness: in [0, 1]")
+        _check(0 <= self.min_match_inliers <= 1, "min_match_inliers: in [0, 1]")
         _check(self.normals in ("subsample", "dense"), "normals: subsample or dense")
 
 

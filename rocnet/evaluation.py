@@ -6,7 +6,9 @@
 
 A failed registration (too few matches, degenerate input, no consensus) is a row with
 ``success=False``, its reason, and the identity transform: it enters the error metrics as the
-identity, it is never dropped.
+identity, it is never dropped. ``success`` there means that a pose was found; the model's rows
+also carry its quality (``fitness``, ``inlier_rmse``, ``match_inlier_ratio``) and ``reliable``,
+``register()``'s own verdict under PoseConfig's ``min_fitness`` and ``min_match_inliers``.
 """
 
 from __future__ import annotations
@@ -96,16 +98,24 @@ def _oracle(pair: EvalPair, pose: PoseConfig):
 def run_method(
     pair: EvalPair, method: str, models: dict, pose: PoseConfig, baseline: BaselineParams
 ):
-    """-> (transform (4, 4), success, reason, matches (K, 2) or None)."""
+    """-> (transform (4, 4), a pose was found, reason, matches (K, 2) or None, quality: the
+    model's fitness, inlier RMSE, match inlier share and quality-judged success, else {})."""
     if method == "oracle":
-        return _oracle(pair, pose)
+        return (*_oracle(pair, pose), {})
     if method in BASELINES:
         r = classical_register(pair.src, pair.tgt, method, baseline, pose)
-        return r.transform, r.success, r.reason, None
+        return r.transform, r.success, r.reason, None, {}
     model = models["champion" if method == "champion" else "rocnet"]
     options = {"rocnet_svd": {"estimator": "svd"}, "rocnet_icp": {"icp": True}}.get(method, {})
     r = register(pair.src, pair.tgt, model, pose=pose, **options)
-    return r.transform, r.success, r.reason, np.stack([r.src_indices, r.tgt_indices], 1)
+    quality = {
+        "fitness": r.fitness,
+        "inlier_rmse": r.inlier_rmse,
+        "match_inlier_ratio": r.match_inlier_ratio,
+        "reliable": r.success,
+    }
+    matches = np.stack([r.src_indices, r.tgt_indices], 1)
+    return r.transform, r.pose_found, r.reason, matches, quality
 
 
 def evaluate_pair(
@@ -123,9 +133,11 @@ def evaluate_pair(
     for method in check_methods(methods):
         t0 = time.perf_counter()
         try:
-            transform, ok, reason, matches = run_method(pair, method, models, pose, baseline)
+            transform, ok, reason, matches, quality = run_method(
+                pair, method, models, pose, baseline
+            )
         except ValueError as e:  # degenerate input: counted as a failure, with its reason
-            transform, ok, reason, matches = np.eye(4), False, str(e), None
+            transform, ok, reason, matches, quality = np.eye(4), False, str(e), None, {}
         seconds = time.perf_counter() - t0
         if not ok:
             transform = np.eye(4)
@@ -142,6 +154,7 @@ def evaluate_pair(
             "radius": object_radius(pair.src),
             "transform": transform.ravel().tolist(),
             "pose": np.asarray(pair.pose).ravel().tolist(),
+            **quality,
         }
         if matches is not None and len(matches):
             row["kc_inlier_ratio"] = inlier_ratio(pair, matches)

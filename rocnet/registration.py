@@ -31,9 +31,9 @@ from rocnet.ransac import ransac_with, svd_pose
 class RegistrationResult:
     """What ``register`` returns. Indices refer to rows of the arrays passed in."""
 
-    transform: np.ndarray  # (4, 4), maps src into the tgt frame
-    success: bool
-    reason: str  # why it failed, empty on success
+    transform: np.ndarray  # (4, 4), maps src into the tgt frame (identity when no pose)
+    success: bool  # a pose was found and passed PoseConfig's min_fitness / min_match_inliers
+    reason: str  # why it failed (no pose, or which quality test), empty on success
     src_indices: np.ndarray  # (K,) matched src points, best score first
     tgt_indices: np.ndarray  # (K,)
     scores: np.ndarray  # (K,) matching probabilities
@@ -45,6 +45,7 @@ class RegistrationResult:
     fitness: float = 0.0  # share of src points with a tgt point within the threshold
     inlier_rmse: float = 0.0  # RMS distance of those pairs, in the input's units
     threshold: float = 0.0  # that threshold in the input's units
+    pose_found: bool = False  # RANSAC found a pose (``success`` also judges its quality)
 
     @property
     def match_inlier_ratio(self) -> float:
@@ -65,6 +66,7 @@ class RegistrationResult:
             "transform": self.transform.tolist(),
             "success": self.success,
             "reason": self.reason,
+            "pose_found": self.pose_found,
             "num_matches": self.num_matches,
             "inlier_count": self.inlier_count,
             "matches": np.stack([self.src_indices, self.tgt_indices], 1).tolist(),
@@ -261,6 +263,18 @@ def icp_on(clouds, init: np.ndarray, pose: PoseConfig) -> np.ndarray:
     return transform
 
 
+def judge(fitness: float, match_inliers: float, pose: PoseConfig) -> str:
+    """Why a found pose is not reliable under ``pose``'s thresholds, or "" when it is."""
+    if fitness < pose.min_fitness:
+        return f"fitness {fitness:.3f} below min_fitness {pose.min_fitness:g}"
+    if match_inliers < pose.min_match_inliers:
+        return (
+            f"{match_inliers:.3f} of the matches are inliers, below min_match_inliers "
+            f"{pose.min_match_inliers:g}"
+        )
+    return ""
+
+
 def register(
     src,
     tgt,
@@ -348,10 +362,13 @@ def register(
         compose(np.linalg.inv(prep.to_tgt), transform, prep.to_src) if est.success else np.eye(4)
     )
     timings["total"] = time.perf_counter() - t0
+    ratio = float(est.inliers.mean()) if len(est.inliers) else 0.0
+    reason = est.reason or judge(fitness, ratio, pose)
     return RegistrationResult(
         transform=transform,
-        success=est.success,
-        reason=est.reason,
+        success=est.success and not reason,
+        reason=reason,
+        pose_found=est.success,
         src_indices=idx_s[rows],
         tgt_indices=idx_t[cols],
         scores=scores,

@@ -51,6 +51,11 @@ CSV_FIELDS = (
     "match_correct",
     "match_predicted",
     "match_true",
+    "fitness",
+    "inlier_rmse",
+    "match_inlier_ratio",
+    "reliable",
+    "node_id",
 )
 
 

@@ -483,3 +483,47 @@ def test_fine_tuning_starts_from_the_given_weights_and_refuses_weights_that_do_n
     bad = write_config(data, "misfit", steps=2, init_from=str(data / "other.pt"), register=False)
     with pytest.raises(ValueError, match="other.pt: its weights do not fit"):
         train_in_process(load_config(TrainConfig, bad))
+
+
+def test_two_launchers_rendezvous_like_two_nodes(data):
+    """What cluster/README.md has a user try first: one torchrun per node (here two on
+    localhost), --nnodes=2 --nproc-per-node=1, a c10d rendezvous. They train as one group: equal
+    parameters at the end, and one MLflow run with every step once."""
+    path = write_config(data, "nodes", steps=12)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true", "OMP_NUM_THREADS": "1"}
+    env.pop("MLFLOW_TRACKING_URI", None)
+    cmd = [
+        sys.executable,
+        "-m",
+        "torch.distributed.run",
+        "--nnodes=2",
+        "--nproc-per-node=1",
+        "--rdzv-backend=c10d",
+        f"--rdzv-endpoint=127.0.0.1:{port}",
+        "--rdzv-id=rocnet-test",
+        "-m",
+        "pipelines.train",
+        "--config",
+        str(path),
+    ]
+    launchers = [
+        subprocess.Popen(
+            cmd, cwd=data, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        for _ in range(2)
+    ]
+    outs = [p.communicate(timeout=300) for p in launchers]
+    for p, (_, err) in zip(launchers, outs, strict=True):
+        assert p.returncode == 0, err[-3000:]
+    ranks = [json.loads((data / "nodes" / "ranks" / f"rank-{r}.json").read_text()) for r in (0, 1)]
+    assert ranks[0]["param_checksum"] == ranks[1]["param_checksum"]
+    c = client(data)
+    runs = c.search_runs(
+        [c.get_experiment_by_name("rocnet").experiment_id], "params.model_name = 'nodes'"
+    )
+    assert len(runs) == 1
+    steps = sorted(m.step for m in c.get_metric_history(runs[0].info.run_id, "loss"))
+    assert steps == list(range(12))

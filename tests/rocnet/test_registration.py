@@ -5,6 +5,7 @@ import torch
 from datagen.pairs import make_pair
 from datagen.sources import load_generated
 from rocnet import RoCNet, register
+from rocnet.config import PoseConfig
 from rocnet.geometry import apply_transform, rotation_angle_deg
 from rocnet.matching import mutual_max
 from rocnet.registration import prepare, select_matches
@@ -141,3 +142,24 @@ def test_every_result_says_how_well_the_clouds_fit():
     assert wrong.fitness < result.fitness - 0.2
     summary = result.to_dict()
     assert {"fitness", "inlier_rmse", "threshold", "match_inlier_ratio"} <= set(summary)
+
+
+def test_success_means_a_pose_that_passes_the_quality_thresholds():
+    """A found pose below min_fitness or min_match_inliers is returned, but not a success, and
+    the reason names the test it failed; the defaults (docs/evaluation.md) pass a right pose and
+    fail a wrong one."""
+    from rocnet.pretrained import load_pretrained
+
+    model = load_pretrained()
+    shape = load_generated(1, seed=11)[0][0]
+    pair = make_pair(shape.points, "partial_noise", np.random.default_rng(11))
+    right = register(pair.src, pair.tgt, model)
+    assert right.success and right.pose_found and right.reason == ""
+    strict = register(pair.src, pair.tgt, model, pose=PoseConfig(min_fitness=0.999))
+    assert strict.pose_found and not strict.success and "min_fitness" in strict.reason
+    np.testing.assert_allclose(strict.transform, right.transform)  # the pose is still there
+    picky = register(pair.src, pair.tgt, model, pose=PoseConfig(min_match_inliers=1.0))
+    assert not picky.success and "min_match_inliers" in picky.reason
+    assert strict.to_dict()["pose_found"] is True
+    wrong = register(pair.src, pair.tgt[:, [1, 2, 0]], model)  # another shape, in effect
+    assert not wrong.success

@@ -12,7 +12,8 @@ model:
   dgcnn_channels: [64, 64, 128]
   dgcnn_graph: dynamic
   sinkhorn_iters: 50
-steps: 8500  # started as 6000; resumed at step 250 with steps=8500 once its speed was known
+steps: 5000  # planned 6000; resumed at step 250 with 8500, at 750 with 7000 and at 2000 with
+# 5000 as the shared machine's speed became known: the run that made v4
 lr: 3.0e-4
 warmup_steps: 100
 seed: 2
