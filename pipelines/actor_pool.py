@@ -4,6 +4,7 @@ actor; results are keyed by pair id, so none is lost or counted twice."""
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterator
 
 import mlflow
@@ -121,8 +122,9 @@ def run_pairs(
         if ref in starting:
             actor = starting.pop(ref)
             try:
-                ray.get(ref)
+                node = ray.get(ref)
                 live.append(actor)
+                bar.write(f"evaluate: an actor is up on node {node[:12]}", file=sys.stderr)
             except RayActorError as e:  # died while starting (its node, or loading the model)
                 start_failures += 1
                 if start_failures >= MAX_ATTEMPTS * cfg.workers:
@@ -138,7 +140,7 @@ def run_pairs(
             attempts[pair.id] = attempts.get(pair.id, 0) + 1
             if attempts[pair.id] >= MAX_ATTEMPTS:
                 raise RuntimeError(f"pair {pair.id}: its actor died {MAX_ATTEMPTS} times") from e
-            bar.write(f"evaluate: an actor died; pair {pair.id} goes to another")
+            bar.write(f"evaluate: an actor died; pair {pair.id} goes to another", file=sys.stderr)
             retry.append(pair)
             if actor in live:
                 live.remove(actor)

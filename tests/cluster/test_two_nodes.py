@@ -162,11 +162,28 @@ class Progress:
         counts = re.findall(r"(\d+)/\d+ \[", self.text)
         return int(counts[-1]) if counts else 0
 
+    def wait_for_actors(self, nodes: int, timeout: float = 300) -> None:
+        deadline = time.time() + timeout
+        while len(set(re.findall(r"an actor is up on node (\w+)", self.text))) < nodes:
+            assert self.proc.poll() is None and time.time() < deadline, self.text[-3000:]
+            time.sleep(0.2)
+
     def wait_for(self, pairs: int, timeout: float = 300) -> None:
         deadline = time.time() + timeout
         while self.done() < pairs:
             assert self.proc.poll() is None and time.time() < deadline, self.text[-3000:]
             time.sleep(0.2)
+
+
+def shard_nodes(out: Path) -> set[str]:
+    """The Ray nodes named by the shard records written so far."""
+    nodes = set()
+    for record in out.glob("shard-*.tar.json"):
+        try:
+            nodes.add(json.loads(record.read_text())["node_id"])
+        except (ValueError, KeyError):  # being written
+            pass
+    return nodes
 
 
 def wait(proc: subprocess.Popen, timeout: float = 600) -> tuple[str, str]:
@@ -191,17 +208,18 @@ def test_datagen_runs_on_both_nodes_and_survives_a_dead_worker_node(cluster, tmp
     )
     # Kill the worker node's raylet once both nodes have written a shard.
     deadline = time.time() + 300
-    while len(list(out.glob("shard-*.tar.json"))) < 4:
-        assert job.poll() is None and time.time() < deadline, job.stderr.read()[-2000:]
-        time.sleep(0.5)
+    while len(shard_nodes(out)) < 2:
+        assert job.poll() is None, "the job ended before both nodes wrote a shard"
+        assert time.time() < deadline, job.stderr.read()[-2000:]
+        time.sleep(0.2)
     os.kill(raylet_pid(worker), signal.SIGKILL)
     wait(job)
     manifest = json.loads((out / "manifest.json").read_text())
     shards = sorted(p.name for p in out.glob("shard-*.tar"))
     assert manifest["num_samples"] == 32 and len(shards) == 16 == len(manifest["shards"])
     assert shards == sorted(s["name"] for s in manifest["shards"])  # each once
-    nodes = {json.loads(p.read_text())["node_id"] for p in out.glob("shard-*.tar.json")}
-    assert len(nodes) == 2  # tasks ran on the head and on the worker
+    assert len(shard_nodes(out)) == 2  # tasks ran on the head and on the worker
+    assert {s["node_id"] for s in manifest["shards"]} == shard_nodes(out)
 
 
 def test_the_evaluator_runs_on_both_nodes_and_loses_no_pair_to_a_dead_node(cluster, tmp_path):
@@ -233,8 +251,9 @@ def test_the_evaluator_runs_on_both_nodes_and_loses_no_pair_to_a_dead_node(clust
         "params.partial_points=192",
         cwd=tmp_path,
     )
-    progress = Progress(job)  # kill the worker node once a fifth of the pairs are scored
-    progress.wait_for(8)
+    progress = Progress(job)  # kill the worker node once both actors have scored pairs
+    progress.wait_for_actors(2)
+    progress.wait_for(progress.done() + 8)
     os.kill(raylet_pid(worker), signal.SIGKILL)
     assert job.wait(timeout=600) == 0, progress.text[-3000:]
     with (tmp_path / "report" / "pairs.csv").open(newline="") as f:
