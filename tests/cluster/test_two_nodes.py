@@ -6,11 +6,13 @@ job still finishes, with every shard and every pair exactly once."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
 import re
 import secrets
+import shutil
 import signal
 import socket
 import subprocess
@@ -120,18 +122,24 @@ class Cluster:
         )
 
     def stop(self) -> None:
-        subprocess.run(
-            [str(BIN / "ray"), "stop", "--force"], env=self.env, capture_output=True, timeout=120
-        )
+        """This cluster's processes only (``ray stop`` would stop every Ray on the machine):
+        those whose command line names its temp folders; their workers follow their raylet."""
+        for pid in pids_with(str(self.root)):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+        shutil.rmtree(self.root, ignore_errors=True)
+
+
+def pids_with(text: str) -> list[int]:
+    out = subprocess.run(["ps", "-ww", "-eo", "pid,args"], capture_output=True, text=True).stdout
+    return [int(ln.split()[0]) for ln in out.splitlines()[1:] if text in ln]
 
 
 def raylet_pid(node_manager_port: int) -> int:
     """The raylet listening on ``node_manager_port`` (one node's)."""
-    out = subprocess.run(["ps", "-ww", "-eo", "pid,args"], capture_output=True, text=True).stdout
     mark = f"node_manager_port={node_manager_port}"
-    pids = [int(ln.split()[0]) for ln in out.splitlines() if "raylet" in ln and mark in ln]
-    raylets = [ln[:300] for ln in out.splitlines() if "raylet" in ln]
-    assert pids, f"no raylet with {mark}: {raylets}"
+    pids = [p for p in pids_with(mark) if p in pids_with("raylet")]
+    assert pids, f"no raylet with {mark}"
     return pids[0]
 
 
