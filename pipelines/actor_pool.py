@@ -37,7 +37,6 @@ class Evaluator:
         self.methods, self.pose, self.baseline = methods, pose, baseline
         self.count = 0
         self.node_id = ray.get_runtime_context().get_node_id()
-        self.node_id = ray.get_runtime_context().get_node_id()
 
     def ready(self) -> str:
         """Answers once the models are loaded: the node this actor runs on."""

@@ -34,7 +34,8 @@ def use_experiment(name: str, uri: str) -> None:
     """Point MLflow at ``uri`` and at experiment ``name``, creating it (with its artifacts beside
     a sqlite store). An unreachable server is a ValueError naming it."""
     mlflow.set_tracking_uri(uri)
-    artifacts = (_sqlite_file(uri).parent / "mlartifacts").as_uri() if "sqlite:" in uri else None
+    sqlite = uri.startswith("sqlite:///")
+    artifacts = (_sqlite_file(uri).parent / "mlartifacts").as_uri() if sqlite else None
     try:
         if mlflow.get_experiment_by_name(name) is None:
             mlflow.create_experiment(name, artifact_location=artifacts)

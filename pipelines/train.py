@@ -218,8 +218,9 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
             }
         )
     )
+    last_step_validated = state.step < steps and cfg.val_every and steps % cfg.val_every == 0
     if rank == 0:
-        if val_urls:
+        if val_urls and not last_step_validated:  # the final weights, validated once
             tracker.log(
                 validate(model, val_urls, cfg.val_batches, cfg.precision, device), steps - 1
             )

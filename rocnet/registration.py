@@ -362,12 +362,10 @@ def register(
         compose(np.linalg.inv(prep.to_tgt), transform, prep.to_src) if est.success else np.eye(4)
     )
     timings["total"] = time.perf_counter() - t0
-    ratio = float(est.inliers.mean()) if len(est.inliers) else 0.0
-    reason = est.reason or judge(fitness, ratio, pose)
-    return RegistrationResult(
+    result = RegistrationResult(
         transform=transform,
-        success=est.success and not reason,
-        reason=reason,
+        success=est.success,
+        reason=est.reason,
         pose_found=est.success,
         src_indices=idx_s[rows],
         tgt_indices=idx_t[cols],
@@ -379,3 +377,7 @@ def register(
         inlier_rmse=rmse / prep.scale,
         threshold=pose.inlier_threshold / prep.scale,
     )
+    if result.pose_found:  # a pose: is it reliable?
+        result.reason = judge(result.fitness, result.match_inlier_ratio, pose)
+        result.success = not result.reason
+    return result
