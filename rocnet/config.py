@@ -34,6 +34,11 @@ class ModelConfig:
     # in every layer (local descriptors; measured in docs/method.md).
     dgcnn_graph: str = "dynamic"
     normal_radius: float = 0.3  # paper: r = 30 cm on unit-sphere objects
+    # "signed": the paper's angle between the sign-fixed normals, in [0, pi]. "unsigned": the
+    # angle between the normals' lines, min(theta, pi - theta) in [0, pi/2], the same whichever
+    # sign eq. (1) gives each normal (measured in docs/method.md: eq. (1) flips signs between
+    # independently sampled views).
+    normal_angle: str = "signed"
     normal_max_nn: int = 128  # paper: K_nn = 128
     # Eq. (2) feeds angle / (tau * 10000^(2i/d)). tau = 15 degrees, as GeoTransformer and the
     # authors' LoGDesc code feed the angle in units of 15 degrees.
@@ -51,6 +56,7 @@ class ModelConfig:
         _check(self.dgcnn_k >= 1 and len(self.dgcnn_channels) >= 1, "dgcnn_k, dgcnn_channels")
         _check(self.attention_mode in ("binned", "exact"), "attention_mode: binned or exact")
         _check(self.dgcnn_graph in ("dynamic", "static"), "dgcnn_graph: dynamic or static")
+        _check(self.normal_angle in ("signed", "unsigned"), "normal_angle: signed or unsigned")
         _check(self.angle_bins >= 2, "angle_bins must be >= 2")
         _check(self.sinkhorn_iters >= 1, "sinkhorn_iters must be >= 1")
         _check(self.normal_radius > 0 and self.normal_max_nn >= 3, "normal_radius/normal_max_nn")

@@ -1,7 +1,8 @@
 """The normal-angle embedding (paper, equation 2).
 
 For every pair (i, j) of one cloud, theta_ij is the angle between the sign-fixed PCA normals
-z_i and z_j. It is encoded with sinusoids of dimension d,
+z_i and z_j (or, with ``normal_angle: unsigned``, between their lines: min(theta, pi - theta),
+blind to the sign eq. (1) picks). It is encoded with sinusoids of dimension d,
 
     g^{2k}   = sin(theta / (tau * 10000^{2k/d})),
     g^{2k+1} = cos(theta / (tau * 10000^{2k/d})),
@@ -19,10 +20,11 @@ import torch
 from torch import nn
 
 
-def normal_angles(normals: torch.Tensor) -> torch.Tensor:
-    """normals: (B, N, 3) unit vectors -> angles (B, N, N) in [0, pi]."""
+def normal_angles(normals: torch.Tensor, signed: bool = True) -> torch.Tensor:
+    """normals: (B, N, 3) unit vectors -> angles (B, N, N) in [0, pi]; with ``signed=False`` the
+    angles between the normals' lines, in [0, pi/2], unchanged when any normal flips sign."""
     cos = torch.einsum("bnd,bmd->bnm", normals, normals)
-    return torch.arccos(cos.clamp(-1.0, 1.0))
+    return torch.arccos((cos if signed else cos.abs()).clamp(-1.0, 1.0))
 
 
 def sinusoidal_encoding(angles: torch.Tensor, dim: int, tau: float) -> torch.Tensor:

@@ -63,7 +63,8 @@ class RoCNet(nn.Module):
 
     def _geometry(self, normals: torch.Tensor, mode: str) -> dict:
         with full_precision(normals.device):  # angles and bins in fp32 (rocnet.precision)
-            angles = normal_angles(normals.float())  # (B, N, N)
+            signed = self.config.normal_angle == "signed"
+            angles = normal_angles(normals.float(), signed)  # (B, N, N)
             bins = self.config.angle_bins
             where = AngleBins.from_angles(angles, bins) if mode == "binned" else None
         if mode == "exact":
