@@ -25,6 +25,16 @@ def test_normal_angles():
     torch.testing.assert_close(a, torch.tensor([[0, 0.5, 1], [0.5, 0, 0.5], [1, 0.5, 0]]) * math.pi)
 
 
+def test_unsigned_angles_are_those_between_lines():
+    n = torch.tensor([[[1.0, 0, 0], [0, 1.0, 0], [-1.0, 0, 0], [-0.6, -0.8, 0]]])
+    a = normal_angles(n, signed=False)[0]
+    assert float(a.max()) <= math.pi / 2 + 1e-6
+    assert float(a[0, 2]) < 1e-3  # opposite normals: one line
+    torch.testing.assert_close(a[0, 3], torch.tensor(math.acos(0.6)))
+    flipped = n * torch.tensor([[[1.0], [-1], [1], [-1]]])
+    torch.testing.assert_close(a, normal_angles(flipped, signed=False)[0])
+
+
 def test_embedding_is_unchanged_when_the_cloud_moves_rigidly():
     rng = np.random.default_rng(0)
     p = rng.normal(size=(512, 3))

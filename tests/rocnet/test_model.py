@@ -30,6 +30,28 @@ def test_assignment_is_permutation_equivariant():
     torch.testing.assert_close(b[:, :-1], a[:, :-1][:, perm], atol=1e-4, rtol=1e-4)
 
 
+@pytest.mark.parametrize("normal_angle", ["signed", "unsigned"])
+def test_only_an_unsigned_model_ignores_which_sign_the_normals_got(normal_angle):
+    """Eq. (1) can give one surface point opposite normal signs in two views; with
+    ``normal_angle: unsigned`` the matches are the same whatever the signs."""
+    from dataclasses import replace
+
+    torch.manual_seed(0)
+    model = RoCNet(replace(TINY, normal_angle=normal_angle, attention_mode="exact")).eval()
+    g = torch.Generator().manual_seed(3)
+    src, tgt = torch.randn(1, 48, 3, generator=g), torch.randn(1, 40, 3, generator=g)
+    ns = torch.nn.functional.normalize(torch.randn(1, 48, 3, generator=g), dim=-1)
+    nt = torch.nn.functional.normalize(torch.randn(1, 40, 3, generator=g), dim=-1)
+    flip = torch.where(torch.rand(1, 48, 1, generator=g) < 0.3, -1.0, 1.0)
+    with torch.no_grad():
+        a = model(src, tgt, ns, nt)["log_assignment"]
+        b = model(src, tgt, ns * flip, nt)["log_assignment"]
+    if normal_angle == "unsigned":
+        torch.testing.assert_close(b, a, atol=1e-5, rtol=1e-5)
+    else:
+        assert (b - a).abs().max() > 1e-3
+
+
 def test_batched_equals_unbatched():
     torch.manual_seed(0)
     model = RoCNet(TINY).eval()
