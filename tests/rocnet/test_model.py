@@ -47,9 +47,9 @@ def test_only_an_unsigned_model_ignores_which_sign_the_normals_got(normal_angle)
         a = model(src, tgt, ns, nt)["log_assignment"]
         b = model(src, tgt, ns * flip, nt)["log_assignment"]
     if normal_angle == "unsigned":
-        torch.testing.assert_close(b, a, atol=1e-5, rtol=1e-5)
-    else:
-        assert (b - a).abs().max() > 1e-3
+        torch.testing.assert_close(b, a, atol=1e-6, rtol=0)
+    else:  # an untrained model's geometric term is small, but a hundred times that tolerance
+        assert (b - a).abs().max() > 1e-4
 
 
 def test_batched_equals_unbatched():
