@@ -67,7 +67,8 @@ def throughput(shapes, workers: int, args, out: Path) -> float:
     try:
         # Warm-up: start the workers and import torch / Open3D in them before timing.
         generate(
-            shapes[: 2 * workers],
+            [ray.put(shapes[: 2 * workers])],
+            2 * workers,
             str(out / "warmup"),
             {"partial_noise": 1.0},
             1,
@@ -80,7 +81,8 @@ def throughput(shapes, workers: int, args, out: Path) -> float:
         )
         t = time.perf_counter()
         m = generate(
-            shapes,
+            [ray.put(shapes)],
+            len(shapes),
             str(out / "run"),
             {"partial_noise": 1.0},
             args.pairs_per_shape,

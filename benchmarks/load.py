@@ -76,7 +76,8 @@ def datagen_load(shards: int, tmp: str) -> dict:
     for count in (10, shards):
         many = (shapes * (count // len(shapes) + 1))[:count]  # one pair per shard
         generate(
-            many,
+            [ray.put(many)],
+            len(many),
             f"{tmp}/shards-{count}",
             {"partial_noise": 1.0},
             1,

@@ -66,8 +66,14 @@ def rotational_symmetry(points: np.ndarray, tol: float = 0.01) -> bool:
 
 def load_generated(count: int, seed: int = 0, num_points: int = 4096) -> tuple[list, Skipped]:
     """``count`` generated shapes, cycling through the categories; deterministic from seed."""
+    return generated_shapes(range(count), seed, num_points), []
+
+
+def generated_shapes(indices: range, seed: int = 0, num_points: int = 4096) -> list[SourceShape]:
+    """Generated shapes ``indices`` of the source ``seed``: shape i is the same whichever range
+    makes it, so chunks made apart (datagen's Ray tasks) join into ``load_generated``'s list."""
     shapes = []
-    for i in range(count):
+    for i in indices:
         category = i % NUM_CATEGORIES
         shape_seed = seed * 1_000_003 + i
         s = make_shape(category, shape_seed, num_points)
@@ -77,7 +83,7 @@ def load_generated(count: int, seed: int = 0, num_points: int = 4096) -> tuple[l
                 s.points.astype(np.float32), f"{s.name}_s{shape_seed}", category, s.name, tags=tags
             )
         )
-    return shapes, []
+    return shapes
 
 
 # -- ModelNet40 -------------------------------------------------------------------------------

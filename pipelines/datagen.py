@@ -15,7 +15,7 @@ from pathlib import Path
 from datagen.pairs import ALL_PROTOCOLS, ProtocolParams
 from datagen.sources import SOURCE_KINDS, SourceConfig, fingerprint, load_shapes
 from pipelines.ray_cluster import ray_session
-from pipelines.shard_tasks import generate
+from pipelines.shard_tasks import generate, made_in_tasks, put_shapes
 from rocnet.config import ModelConfig, config_hash, config_to_dict, load_config
 
 DEFAULT_CONFIG = Path(__file__).parent / "configs" / "datagen.yaml"
@@ -62,19 +62,21 @@ def check_output(out: str) -> None:
 def run(cfg: DatagenConfig, progress: bool = True) -> dict:
     src = cfg.source
     check_output(cfg.out)
-    shapes, skipped = load_shapes(src)
+    # Files are read and checked here, before Ray starts; generated shapes are made by Ray tasks.
+    shapes, skipped = (None, []) if made_in_tasks(src) else load_shapes(src)
     files = [p for p in Path(src.path).rglob("*") if p.is_file()] if src.path else []
-    resolved = config_to_dict(cfg)
     extra = {
-        "config": resolved,
+        "config": config_to_dict(cfg),
         "config_hash": config_hash(cfg),
         "source_fingerprint": fingerprint(files) if files else f"generated:{src.count}:{src.seed}",
-        "num_shapes": len(shapes),
         "skipped_inputs": [list(s) for s in skipped],
     }
     with ray_session(cfg.num_cpus):
+        chunks, num_shapes = put_shapes(src, shapes)
+        extra["num_shapes"] = num_shapes
         return generate(
-            shapes,
+            chunks,
+            num_shapes,
             cfg.out,
             dict(cfg.protocols),
             cfg.pairs_per_shape,

@@ -1,9 +1,11 @@
 """The Ray fan-out of datagen: one task per shard, retried, resumable, with a manifest.
 
-``generate(shapes, out, protocol weights, ...)`` runs on the Ray the caller connected to
-(``pipelines.ray_cluster``). A shard that already exists with its
-record beside it is complete (shards are renamed into place only when whole) and is skipped, so a
-run killed at any point resumes without duplicates.
+``put_shapes(source)`` puts the source's shapes in the object store in chunks (generated shapes
+are made there by Ray tasks, in parallel, and never pass through the driver); ``generate(chunks,
+num_shapes, out, protocol weights, ...)`` then runs one task per shard on the Ray the caller
+connected to (``pipelines.ray_cluster``); each task maps the chunks without copying them. A
+shard that already exists with its record beside it is complete (shards are renamed into place
+only when whole) and is skipped, so a run killed at any point resumes without duplicates.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from tqdm import tqdm
 
 from datagen.pairs import ProtocolParams
 from datagen.shards import plan, shard_samples, shard_seed, write_shard, write_tar
+from datagen.sources import SourceConfig, SourceShape, generated_shapes
 from pipelines import faults
 from rocnet.config import ModelConfig
 from rocnet.io import JobError, atomic_write
@@ -32,8 +35,40 @@ def _write_json(path: Path, data: dict) -> None:
         f.write(json.dumps(data, indent=2, sort_keys=True).encode())
 
 
+SHAPES_PER_CHUNK = 256  # 256 generated shapes: about 3 s of one CPU, 12 MiB at 4,096 points
+
+
 @ray.remote(max_retries=3, retry_exceptions=True)
-def shard_task(shapes, items, index: int, seed: int, out: str, params, cfg) -> dict:
+def _generated_chunk(indices: range, seed: int, points: int) -> list[SourceShape]:
+    with threadpool_limits(1):
+        return generated_shapes(indices, seed, points)
+
+
+def made_in_tasks(src: SourceConfig) -> bool:
+    """Whether ``put_shapes`` makes this source's shapes in Ray tasks (generated shapes, 13 ms
+    each) rather than taking them from the driver (files: 0.3 ms a ModelNet40 shape)."""
+    return src.kind == "generated" and src.count >= 1 and not src.unseen_categories
+
+
+def put_shapes(
+    src: SourceConfig, shapes: list[SourceShape] | None = None
+) -> tuple[list[ray.ObjectRef], int]:
+    """The source's shapes as object-store chunks, and their count: ``shapes`` (read by the
+    driver) as one chunk, or, when None, one Ray task per ``SHAPES_PER_CHUNK`` generated shapes,
+    so that they are made in parallel and never pass through the driver."""
+    if shapes is not None:
+        return [ray.put(shapes)], len(shapes)
+    step = SHAPES_PER_CHUNK
+    chunks = [
+        _generated_chunk.remote(range(a, min(a + step, src.count)), src.seed, src.points)
+        for a in range(0, src.count, step)
+    ]
+    return chunks, src.count
+
+
+@ray.remote(max_retries=3, retry_exceptions=True)
+def shard_task(items, index: int, seed: int, out: str, params, cfg, *chunks) -> dict:
+    shapes = [shape for chunk in chunks for shape in chunk]  # mapped from the store, no copy
     # One task per CPU: BLAS / OpenMP threads inside a task only contend with the other tasks
     # (a 768-point normal estimate is 12 ms single-threaded, 15 ms with two threads).
     with threadpool_limits(1):
@@ -54,7 +89,8 @@ def shard_task(shapes, items, index: int, seed: int, out: str, params, cfg) -> d
 
 
 def generate(
-    shapes,
+    chunks: list[ray.ObjectRef],
+    num_shapes: int,
     out: str,
     weights: dict[str, float],
     pairs_per_shape: int,
@@ -65,8 +101,9 @@ def generate(
     manifest_extra: dict,
     progress: bool = True,
 ) -> dict:
-    """Plan, skip the complete shards, run the rest as Ray tasks, write ``manifest.json``."""
-    shards = plan(len(shapes), pairs_per_shape, weights, shard_size, seed)
+    """Plan, skip the complete shards, run the rest as Ray tasks, write ``manifest.json``.
+    ``chunks``: the shapes, in order, as ``put_shapes`` gives them."""
+    shards = plan(num_shapes, pairs_per_shape, weights, shard_size, seed)
     local = not out.startswith("pipe:")
     if local:
         Path(out).mkdir(parents=True, exist_ok=True)
@@ -79,9 +116,8 @@ def generate(
             records[index] = json.loads(rec.read_text())
         else:
             todo.append((index, items))
-    shapes_ref = ray.put(shapes)
     pending = {
-        shard_task.remote(shapes_ref, items, index, seed, out, params, cfg): index
+        shard_task.remote(items, index, seed, out, params, cfg, *chunks): index
         for index, items in todo
     }
     t0 = time.perf_counter()
