@@ -5,11 +5,12 @@
 #   - low overlap with independent sampling, and partial + noise (the PRNet-style protocol),
 #   - the real bun000 <-> bun045 pair, both directions, 16 subsample and pose draws each.
 #   bash benchmarks/scan_suite.sh MODEL OUT_DIR [extra evaluate key=value ...]
+# ROCNET_METHODS="rocnet rocnet_icp" runs only those (e.g. a second candidate on the same pairs).
 set -euo pipefail
 model=$1 out=$2; shift 2
 data=${ROCNET_DATA:-../shared/data}
 export RAY_USAGE_STATS_ENABLED=0 MLFLOW_DISABLE_TELEMETRY=true
-methods=(rocnet rocnet_icp fpfh_ransac fpfh_ransac_icp)
+read -r -a methods <<< "${ROCNET_METHODS:-rocnet rocnet_icp fpfh_ransac fpfh_ransac_icp}"
 # Virtual scans at 768 points per view (a 10,000-point shape's half seldom shows 1,024).
 rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/modelnet-scans" \
   --data virtual_scan \

@@ -71,13 +71,23 @@ def git_commit() -> str:
 
 class Tracker:
     """One MLflow run whose metrics are buffered: a tracking server that goes away loses none of
-    them (they are kept, and stored in checkpoints as ``pending``, until a flush succeeds)."""
+    them (they are kept, and stored in checkpoints as ``pending``, until a flush succeeds).
+
+    A resumed run re-runs the steps between its checkpoint and the stop; the run already holds
+    the metrics of those it flushed, so ``log`` drops a metric at a step the run has (every step
+    once, as a run that never stopped)."""
 
     def __init__(self, experiment: str, uri: str, run_id: str | None = None, pending=None):
         use_experiment(experiment, uri)
         self.run = mlflow.start_run(run_id=run_id)
         now = int(time.time() * 1000)  # checkpoints of older versions kept (step, metrics)
         self.pending = [tuple(e) if len(e) == 3 else (e[0], now, e[1]) for e in pending or []]
+        self.stored: dict[str, int] = {}  # metric -> the last step the run holds
+        if run_id is not None:
+            client = mlflow.MlflowClient()
+            for key in client.get_run(run_id).data.metrics:
+                steps = [m.step for m in client.get_metric_history(run_id, key)]
+                self.stored[key] = max(steps, default=-1)
 
     @property
     def run_id(self) -> str:
@@ -86,7 +96,9 @@ class Tracker:
     def log(self, metrics: dict[str, float], step: int) -> None:
         # Stamped now, not when sent: a batch resent after a lost reply is then identical to
         # the one the server stored, and MLflow drops identical metrics (no duplicate steps).
-        self.pending.append((step, int(time.time() * 1000), metrics))
+        metrics = {k: v for k, v in metrics.items() if step > self.stored.get(k, -1)}
+        if metrics:
+            self.pending.append((step, int(time.time() * 1000), metrics))
 
     def flush(self) -> bool:
         """Send the buffer; False (and the buffer kept) when the server cannot be reached."""

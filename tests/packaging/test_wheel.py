@@ -70,7 +70,8 @@ def test_the_light_install_registers_and_the_extra_runs_datagen(wheel, tmp_path)
     venv = tmp_path / "venv"
     assert run([sys.executable, "-m", "venv", venv], tmp_path).returncode == 0
     python, rocnet = venv / "bin" / "python", venv / "bin" / "rocnet"
-    pip = [python, "-m", "pip", "install", "-q", "-c", ROOT / "constraints.txt"]
+    # --no-compile: the byte-code of what is imported is written on first import instead.
+    pip = [python, "-m", "pip", "install", "-q", "--no-compile", "-c", ROOT / "constraints.txt"]
 
     # pip install rocnet: what register() needs, and nothing of the pipeline extra.
     light = run([*pip, wheel], tmp_path)

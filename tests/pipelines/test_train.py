@@ -384,9 +384,10 @@ def test_no_secret_from_the_environment_reaches_the_run(data, tmp_path):
 
 
 def test_a_killed_rank_is_restarted_and_resumes_the_same_run_with_the_same_losses(data, tmp_path):
-    """SIGKILL rank 1 at step 7; torchrun restarts the workers (--max-restarts), they resume
-    from the step-6 checkpoint in the same MLflow run, and the losses of steps 6-11 match an
-    uninterrupted run with the same seed."""
+    """SIGKILL rank 1 at step 10, after the step-6 checkpoint and after rank 0 sent the metrics
+    of steps 0-9; torchrun restarts the workers (--max-restarts), they resume from the
+    checkpoint in the same MLflow run, which holds every step once, and the losses of steps
+    6-11 match an uninterrupted run with the same seed."""
     common = ("steps=12", "checkpoint_every=6", "val_every=0")
     straight = train(data, "straight", *common)
     assert straight.returncode == 0, straight.stderr[-3000:]
@@ -398,7 +399,7 @@ def test_a_killed_rank_is_restarted_and_resumes_the_same_run_with_the_same_losse
         *common,
         "--max-restarts",
         "3",
-        env={"ROCNET_TRAIN_KILL_AT": f"{tmp_path}:7:1"},
+        env={"ROCNET_TRAIN_KILL_AT": f"{tmp_path}:10:1"},
     )
     assert killed.returncode == 0, killed.stderr[-3000:]
     assert (tmp_path / "killed").exists()  # the rank did die

@@ -110,7 +110,16 @@ def test_the_registered_model_loads_in_a_fresh_venv_with_only_its_requirements(t
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=120)
     python = str(venv / "bin" / "python")
     pip = subprocess.run(
-        [python, "-m", "pip", "install", "-q", "-r", str(Path(local) / "requirements.txt")],
+        [
+            python,
+            "-m",
+            "pip",
+            "install",
+            "-q",
+            "--no-compile",
+            "-r",
+            str(Path(local) / "requirements.txt"),
+        ],
         capture_output=True,
         text=True,
         timeout=900,
