@@ -94,28 +94,15 @@ def test_generated_shapes_made_in_ray_chunks_give_the_driver_made_shards(
     """At scale the driver never makes or holds the generated shapes: Ray tasks make them in
     chunks. Whatever the chunking, the shards are byte for byte those of the shapes made in one
     piece by the driver."""
-    from datagen.sources import load_generated
-    from pipelines import shard_tasks
+    from pipelines import datagen, shard_tasks
 
-    cfg = config(tmp_path / "chunks")
     monkeypatch.setattr(shard_tasks, "SHAPES_PER_CHUNK", 5)  # 12 shapes: chunks of 5, 5, 2
-    chunks, count = shard_tasks.put_shapes(cfg.source)
+    chunks, count = shard_tasks.put_shapes(config(tmp_path).source)
     assert count == 12 and len(chunks) == 3
-    chunked = run(cfg, progress=False)
-    shapes, _ = load_generated(12, cfg.source.seed, cfg.source.points)
-    one = shard_tasks.generate(
-        *shard_tasks.put_shapes(cfg.source, shapes),
-        str(tmp_path / "one"),
-        dict(cfg.protocols),
-        cfg.pairs_per_shape,
-        cfg.shard_size,
-        cfg.seed,
-        cfg.params,
-        cfg.model,
-        {},
-        progress=False,
-    )
-    assert chunked["num_shapes"] == 12
+    chunked = run(config(tmp_path / "chunks"), progress=False)
+    monkeypatch.setattr(datagen, "made_in_tasks", lambda src: False)  # the driver makes them
+    one = run(config(tmp_path / "one"), progress=False)
+    assert chunked["num_shapes"] == one["num_shapes"] == 12
     assert [s["sha256"] for s in chunked["shards"]] == [s["sha256"] for s in one["shards"]]
 
 
