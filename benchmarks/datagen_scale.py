@@ -5,8 +5,9 @@ peak memory of the driver and of the Ray workers, the object store, and pairs pe
 
 A sampler thread reads, every half second, the driver's RSS, the unique (USS) and resident
 (RSS, which counts the object-store pages a worker maps) memory of every ``ray::`` worker
-process, and the object store's use (``ray memory --stats-only``). The phases are timed apart:
-making the shapes in the driver, and the shard tasks. Prints markdown for docs/benchmarks.md.
+process, and the object store's use (``ray memory --stats-only``). CPU time is counted per
+process, so the cost of a pair is the workers' CPU-seconds over the pairs, whatever else runs on
+the machine. Prints markdown for docs/benchmarks.md.
 """
 
 from __future__ import annotations
@@ -25,8 +26,7 @@ import psutil  # noqa: E402  (a dependency of Ray)
 import ray  # noqa: E402
 from common import machine, print_table  # noqa: E402
 
-import pipelines.datagen as datagen_job  # noqa: E402
-from pipelines.datagen import DatagenConfig  # noqa: E402
+from pipelines.datagen import DatagenConfig, run  # noqa: E402
 from rocnet.config import from_dict  # noqa: E402
 
 MiB = 1 << 20
@@ -40,6 +40,7 @@ class Sampler(threading.Thread):
         self.worker_uss = self.worker_rss = self.workers_uss_sum = 0
         self.store_bytes = 0
         self.store_objects = 0
+        self.worker_cpu: dict[int, float] = {}  # pid -> user + system seconds, last seen
 
     def workers(self):
         for p in psutil.process_iter(["cmdline"]):
@@ -64,6 +65,8 @@ class Sampler(threading.Thread):
             for p in self.workers():
                 try:
                     info = p.memory_full_info()
+                    times = p.cpu_times()
+                    self.worker_cpu[p.pid] = times.user + times.system
                 except (psutil.NoSuchProcess, psutil.AccessDenied):
                     continue
                 self.worker_uss = max(self.worker_uss, info.uss)
@@ -79,6 +82,12 @@ class Sampler(threading.Thread):
             self.stop.wait(self.period)
 
 
+def cpu_ticks() -> tuple[int, int]:
+    """(all, steal) jiffies of the whole machine, from /proc/stat."""
+    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n")[0].split()[1:]]
+    return sum(fields[:8]), fields[7]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--shapes", type=int, default=12000)
@@ -90,16 +99,6 @@ def main() -> None:
     args = ap.parse_args()
     sampler = Sampler()
     sampler.start()
-    phases: dict[str, float] = {}
-    real_load = datagen_job.load_shapes
-
-    def timed_load(src):
-        t = time.perf_counter()
-        out = real_load(src)
-        phases["shapes, in the driver"] = time.perf_counter() - t
-        return out
-
-    datagen_job.load_shapes = timed_load  # time the phase inside the job's own run()
     with tempfile.TemporaryDirectory() as tmp:
         cfg = from_dict(
             DatagenConfig,
@@ -112,15 +111,22 @@ def main() -> None:
                 "num_cpus": args.num_cpus,
             },
         )
-        t = time.perf_counter()
-        manifest = datagen_job.run(cfg, progress=False)
+        t, ticks = time.perf_counter(), cpu_ticks()
+        driver_cpu = sum(psutil.Process().cpu_times()[:2])
+        manifest = run(cfg, progress=False)
+        driver_cpu = sum(psutil.Process().cpu_times()[:2]) - driver_cpu
         total = time.perf_counter() - t
+        end = cpu_ticks()
+        steal = (end[1] - ticks[1]) / max(1, end[0] - ticks[0])
         size = sum(p.stat().st_size for p in (Path(tmp) / "shards").glob("*.tar"))
     sampler.stop.set()
     sampler.join()
     pairs = manifest["num_samples"]
-    tasks = total - phases["shapes, in the driver"]
-    print(f"Machine: {machine()}; a local Ray of {args.num_cpus} CPUs\n")
+    print(
+        f"Machine: {machine()}; a local Ray of {args.num_cpus} CPUs; the hypervisor took "
+        f"{steal:.0%} of the machine's CPU time during the run (steal, /proc/stat)\n"
+    )
+    worker_cpu = sum(sampler.worker_cpu.values())
     print(
         f"{args.shapes} generated shapes ({args.points} points each), {pairs} {args.protocol} "
         f"pairs in {len(manifest['shards'])} shards of {args.shard_size}, "
@@ -129,12 +135,10 @@ def main() -> None:
     print_table(
         ["measure", "value"],
         [
-            ["wall time, whole job (s)", f"{total:.0f}"],
-            ["  making the shapes in the driver (s)", f"{phases['shapes, in the driver']:.0f}"],
-            ["  Ray start, shard tasks, manifest (s)", f"{tasks:.0f}"],
+            ["wall time, whole job, Ray start included (s)", f"{total:.0f}"],
             ["pairs per second, whole job", f"{pairs / total:.1f}"],
-            ["pairs per second, shard tasks", f"{pairs / tasks:.1f}"],
-            ["CPU-seconds per pair, shard tasks", f"{args.num_cpus * tasks / pairs:.3f}"],
+            ["CPU-seconds of the driver (s)", f"{driver_cpu:.1f}"],
+            ["CPU-seconds of the workers per pair (shapes included)", f"{worker_cpu / pairs:.3f}"],
             ["driver peak RSS (MiB)", f"{sampler.driver_rss / MiB:.0f}"],
             ["one worker, peak USS (MiB)", f"{sampler.worker_uss / MiB:.0f}"],
             ["one worker, peak RSS incl. mapped objects (MiB)", f"{sampler.worker_rss / MiB:.0f}"],

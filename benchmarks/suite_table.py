@@ -1,8 +1,8 @@
 """The model card's comparison tables from runs of ``benchmarks/scan_suite.sh``: per protocol,
-the old model's RoCNet row (and its ICP row with ``--old-icp``), the new model's rows, and the
-classical rows measured beside the new model on the same pairs.
+each model's RoCNet row (and its ICP row with ``--icp-all``), the last model's ICP row, and the
+classical rows measured beside the last model on the same pairs.
 
-    python benchmarks/suite_table.py OLD_SUITE_DIR NEW_SUITE_DIR [--names v1 v2]
+    python benchmarks/suite_table.py SUITE_DIR [SUITE_DIR ...] --names v4 v5u v5 [--icp-all]
 """
 
 from __future__ import annotations
@@ -34,29 +34,31 @@ def tables(folder: Path) -> dict[str, dict[str, dict]]:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("old", type=Path)
-    ap.add_argument("new", type=Path)
-    ap.add_argument("--names", nargs=2, default=["v1", "v2"])
-    ap.add_argument("--old-icp", action="store_true", help="also the old run's ICP rows")
+    ap.add_argument("suites", type=Path, nargs="+", help="oldest first; the last has baselines")
+    ap.add_argument("--names", nargs="+", help="one per suite (default v1, v2, ...)")
+    ap.add_argument("--icp-all", action="store_true", help="every model's ICP row, not the last's")
     args = ap.parse_args()
-    old, new = tables(args.old), tables(args.new)
-    for key in new:
+    names = args.names or [f"v{i + 1}" for i in range(len(args.suites))]
+    if len(names) != len(args.suites):
+        ap.error(f"{len(args.suites)} suites but {len(names)} names")
+    runs = [tables(folder) for folder in args.suites]
+    last = len(runs) - 1
+    for key in runs[-1]:
         print(f"\n**{key}**\n")
-        rows = [(f"RoCNet {args.names[0]}", old[key]["rocnet"])] if key in old else []
-        if args.old_icp and key in old:
-            rows.append((f"RoCNet {args.names[0]} + ICP", old[key]["rocnet_icp"]))
+        rows = []
+        for i, (name, run) in enumerate(zip(names, runs, strict=True)):
+            for m in ("rocnet", "rocnet_icp"):
+                if m in run.get(key, {}) and (m == "rocnet" or args.icp_all or i == last):
+                    rows.append(
+                        (f"RoCNet {name}" + (" + ICP" if m == "rocnet_icp" else ""), run[key][m])
+                    )
         rows += [
-            (f"RoCNet {args.names[1]}" + (" + ICP" if m == "rocnet_icp" else ""), new[key][m])
-            for m in ("rocnet", "rocnet_icp")
-            if m in new[key]
-        ]
-        rows += [
-            (label, new[key][m])
+            (label, runs[-1][key][m])
             for m, label in (
                 ("fpfh_ransac", "FPFH + RANSAC"),
                 ("fpfh_ransac_icp", "FPFH + RANSAC + ICP"),
             )
-            if m in new[key]
+            if m in runs[-1][key]
         ]
         print(markdown_table(dict(rows), COLUMNS))
 
