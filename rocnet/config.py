@@ -34,12 +34,12 @@ class ModelConfig:
     # in every layer (local descriptors; measured in docs/method.md).
     dgcnn_graph: str = "dynamic"
     normal_radius: float = 0.3  # paper: r = 30 cm on unit-sphere objects
+    normal_max_nn: int = 128  # paper: K_nn = 128
     # "signed": the paper's angle between the sign-fixed normals, in [0, pi]. "unsigned": the
     # angle between the normals' lines, min(theta, pi - theta) in [0, pi/2], the same whichever
     # sign eq. (1) gives each normal (measured in docs/method.md: eq. (1) flips signs between
     # independently sampled views).
     normal_angle: str = "signed"
-    normal_max_nn: int = 128  # paper: K_nn = 128
     # Eq. (2) feeds angle / (tau * 10000^(2i/d)). tau = 15 degrees, as GeoTransformer and the
     # authors' LoGDesc code feed the angle in units of 15 degrees.
     angle_tau: float = math.pi / 12

@@ -1,6 +1,6 @@
 # Issue 14, item 3: the normal-angle sign, side by side at equal wall time (both at once, one
 # torch thread each, same shards, seed and schedule), from the v4 weights. "signed" is the
-# paper's angle between eq. (1)'s sign-fixed normals (v4 trained on for 4,000 more steps: the
+# paper's angle between eq. (1)'s sign-fixed normals (v4 trained on for 2,500 more steps: the
 # control, and "longer training"); "unsigned" feeds min(theta, pi - theta), blind to the sign
 # that eq. (1) flips between independently sampled views (docs/method.md). Every key is a field
 # of pipelines/train.py:TrainConfig.
@@ -14,7 +14,7 @@ model:
   dgcnn_graph: dynamic
   sinkhorn_iters: 50
   normal_angle: unsigned
-steps: 4000
+steps: 2500  # planned 4000; resumed at step 750 with 2500 (hypervisor steal: up to half the CPU)
 lr: 3.0e-4
 warmup_steps: 100
 seed: 5
