@@ -240,6 +240,9 @@ def test_the_evaluator_runs_on_both_nodes_and_loses_no_pair_to_a_dead_node(clust
     torch.manual_seed(0)
     ckpt = tmp_path / "tiny.pt"
     save_checkpoint(ckpt, RoCNet(TINY).eval())
+    # Enough pairs that the head's actor alone takes several seconds (about 25 ms a pair once
+    # warm): the worker node's actor starts later, and a job of 40 pairs could end without it.
+    n = 400
     job = cluster.rocnet(
         "evaluate",
         "--model",
@@ -251,7 +254,7 @@ def test_the_evaluator_runs_on_both_nodes_and_loses_no_pair_to_a_dead_node(clust
         "icp",
         "--out",
         str(tmp_path / "report"),
-        "pairs=40",
+        f"pairs={n}",
         "workers=2",
         "track=false",
         "source.count=8",
@@ -267,5 +270,5 @@ def test_the_evaluator_runs_on_both_nodes_and_loses_no_pair_to_a_dead_node(clust
     with (tmp_path / "report" / "pairs.csv").open(newline="") as f:
         rows = list(csv.DictReader(f))
     pairs = [(r["pair"], r["method"]) for r in rows]
-    assert len(pairs) == len(set(pairs)) == 80  # every pair once per method
+    assert len(pairs) == len(set(pairs)) == 2 * n  # every pair once per method
     assert len({r["node_id"] for r in rows}) == 2
