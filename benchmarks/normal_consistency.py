@@ -27,8 +27,11 @@ import numpy as np  # noqa: E402
 import open3d as o3d  # noqa: E402
 from common import machine, print_table  # noqa: E402
 
+from rocnet.config import ModelConfig  # noqa: E402
 from rocnet.data import reader, shard_urls  # noqa: E402
 from rocnet.normals import estimate_normals  # noqa: E402
+
+PAPER_RADIUS = ModelConfig().normal_radius  # r = 0.3, what the pairwise angles are measured at
 
 
 def propagated(points: np.ndarray, normals: np.ndarray, k: int = 16) -> np.ndarray:
@@ -62,10 +65,14 @@ def main() -> None:
         protocol = batch["meta"][0]["protocol"]
         count[protocol] += 1
         rot = pose[:3, :3]
+        normals = {
+            r: (estimate_normals(src, r, args.max_nn), estimate_normals(tgt, r, args.max_nn))
+            for r in {*args.radii, PAPER_RADIUS}
+        }
         for r in args.radii:
-            ns, nt = estimate_normals(src, r, args.max_nn), estimate_normals(tgt, r, args.max_nn)
+            ns, nt = normals[r]
             per_point[(protocol, r)].append(degrees_between(ns[corr[:, 0]] @ rot.T, nt[corr[:, 1]]))
-        ns, nt = estimate_normals(src, 0.3, args.max_nn), estimate_normals(tgt, 0.3, args.max_nn)
+        ns, nt = normals[PAPER_RADIUS]
         a, b = (rng.integers(0, len(corr), args.point_pairs) for _ in range(2))
         variants = {
             "eq. (1), signed": (ns, nt),
