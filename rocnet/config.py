@@ -33,6 +33,10 @@ class ModelConfig:
     # "dynamic": the paper's kNN in feature space at every layer; "static": the xyz kNN graph
     # in every layer (local descriptors; measured in docs/method.md).
     dgcnn_graph: str = "dynamic"
+    # "xyz": the paper's first EdgeConv on [x_j - x_i, x_i]. "ppf": on rotation-invariant
+    # point-pair features of the xyz kNN graph (|d| and the cosines between d and the normals,
+    # in absolute value with normal_angle: unsigned), so the network is rotation-invariant.
+    dgcnn_input: str = "xyz"
     normal_radius: float = 0.3  # paper: r = 30 cm on unit-sphere objects
     normal_max_nn: int = 128  # paper: K_nn = 128
     # "signed": the paper's angle between the sign-fixed normals, in [0, pi]. "unsigned": the
@@ -56,6 +60,7 @@ class ModelConfig:
         _check(self.dgcnn_k >= 1 and len(self.dgcnn_channels) >= 1, "dgcnn_k, dgcnn_channels")
         _check(self.attention_mode in ("binned", "exact"), "attention_mode: binned or exact")
         _check(self.dgcnn_graph in ("dynamic", "static"), "dgcnn_graph: dynamic or static")
+        _check(self.dgcnn_input in ("xyz", "ppf"), "dgcnn_input: xyz or ppf")
         _check(self.normal_angle in ("signed", "unsigned"), "normal_angle: signed or unsigned")
         _check(self.angle_bins >= 2, "angle_bins must be >= 2")
         _check(self.sinkhorn_iters >= 1, "sinkhorn_iters must be >= 1")

@@ -2,7 +2,10 @@
 
 EdgeConv layers on a k-nearest-neighbour graph rebuilt in feature space at every layer (the
 paper's "dynamic" graph), or, with ``graph="static"``, on the xyz kNN graph of the first layer
-reused by every layer, which keeps each descriptor local, as FPFH's are. Inside,
+reused by every layer, which keeps each descriptor local, as FPFH's are. With ``inputs="ppf"``
+the first layer sees no coordinates: its edges are point-pair features (PPFNet; Deng et al.
+2018) of the xyz kNN graph, which no rotation or translation changes, so neither does any
+descriptor (the attention sees only normal angles, so the whole network is then invariant). Inside,
 features are channels-first ``(B, D, N)`` as in the DGCNN reference code; the module's boundary is
 channels-last ``(B, N, D)`` like the rest of the network.
 """
@@ -100,6 +103,58 @@ class EdgeConv(nn.Module):
         return act(top * scale.to(top.dtype) + shift.to(top.dtype)).transpose(1, 2)
 
 
+def point_pair_features(
+    points: torch.Tensor, normals: torch.Tensor, idx: torch.Tensor, signed: bool = True
+) -> torch.Tensor:
+    """points, normals: (B, N, 3), graph idx (B, N, k) -> (B, 4, N, k) features of the edge from
+    point i to its neighbour j, with d = x_j - x_i:
+
+        [|d|, cos(n_i, d), cos(n_j, d), cos(n_i, n_j)],
+
+    invariant to any rigid motion of the cloud. With ``signed=False`` the cosines are taken in
+    absolute value, so that no sign flip of a normal changes them either (eq. (1) flips signs
+    between views; docs/method.md). The self edge (d = 0) gets cos(n, d) = 0."""
+    with full_precision(points.device):
+        points, normals = points.float(), normals.float()
+        b, n, _ = points.shape
+        flat = (idx + torch.arange(b, device=points.device)[:, None, None] * n).reshape(-1)
+        nbr_x = points.reshape(b * n, 3).index_select(0, flat).view(*idx.shape, 3)  # (B, N, k, 3)
+        nbr_n = normals.reshape(b * n, 3).index_select(0, flat).view(*idx.shape, 3)
+        d = nbr_x - points[:, :, None, :]
+        length = d.norm(dim=-1)  # (B, N, k)
+        unit = d / length.clamp_min(1e-8)[..., None]
+        cosines = torch.stack(
+            [
+                (normals[:, :, None, :] * unit).sum(-1),
+                (nbr_n * unit).sum(-1),
+                (normals[:, :, None, :] * nbr_n).sum(-1),
+            ],
+            dim=1,
+        )  # (B, 3, N, k)
+        if not signed:
+            cosines = cosines.abs()
+        return torch.cat([length[:, None], cosines], dim=1)
+
+
+class PointPairConv(nn.Module):
+    """The invariant first layer: a shared MLP on the point-pair features of each edge, then max
+    over the k neighbours, as EdgeConv does on [x_j - x_i, x_i]."""
+
+    def __init__(self, out_dim: int, k: int, signed: bool = True):
+        super().__init__()
+        self.k, self.signed = k, signed
+        self.mlp = nn.Sequential(
+            nn.Conv2d(4, out_dim, 1, bias=False),
+            nn.GroupNorm(min(8, out_dim), out_dim),
+            nn.LeakyReLU(0.2),
+        )
+
+    def forward(self, points: torch.Tensor, normals: torch.Tensor, idx: torch.Tensor):
+        """points, normals: (B, N, 3), xyz graph idx (B, N, k) -> (B, D_out, N)."""
+        edges = point_pair_features(points, normals, idx, self.signed)
+        return self.mlp(edges.to(self.mlp[0].weight.dtype)).amax(dim=-1)
+
+
 class DGCNN(nn.Module):
     """Stacked EdgeConvs, their outputs concatenated and projected to ``dim``."""
 
@@ -109,13 +164,17 @@ class DGCNN(nn.Module):
         channels: tuple[int, ...] = (64, 64, 128, 256),
         k: int = 20,
         graph: str = "dynamic",
+        inputs: str = "xyz",
+        signed: bool = True,
     ):
         super().__init__()
-        self.k, self.graph = k, graph
+        self.k, self.graph, self.inputs = k, graph, inputs
         widths = (3, *channels)
         self.convs = nn.ModuleList(
             EdgeConv(i, o, k) for i, o in zip(widths[:-1], widths[1:], strict=True)
         )
+        if inputs == "ppf":  # the first EdgeConv on [x_j - x_i, x_i] becomes the invariant one
+            self.convs[0] = PointPairConv(channels[0], k, signed)
         self.proj = nn.Sequential(
             nn.Conv1d(sum(channels), 2 * dim, 1, bias=False),
             nn.GroupNorm(min(8, 2 * dim), 2 * dim),
@@ -123,12 +182,19 @@ class DGCNN(nn.Module):
             nn.Conv1d(2 * dim, dim, 1),
         )
 
-    def forward(self, points: torch.Tensor) -> torch.Tensor:
-        """points: (B, N, 3) -> features (B, N, dim)."""
+    def forward(self, points: torch.Tensor, normals: torch.Tensor | None = None) -> torch.Tensor:
+        """points: (B, N, 3), and their unit normals (B, N, 3) for ``inputs="ppf"`` ->
+        features (B, N, dim)."""
         x = points.transpose(1, 2)  # (B, 3, N)
-        idx = knn(x, self.k) if self.graph == "static" else None  # (B, N, k) xyz graph
+        xyz_graph = self.graph == "static" or self.inputs == "ppf"
+        idx = knn(x, self.k) if xyz_graph else None  # (B, N, k) xyz graph
         outs = []
-        for conv in self.convs:
-            x = conv(x, idx)
+        for i, conv in enumerate(self.convs):
+            if i == 0 and self.inputs == "ppf":
+                if normals is None:
+                    raise ValueError("a DGCNN with inputs='ppf' needs the points' normals")
+                x = conv(points, normals, idx)
+            else:
+                x = conv(x, idx if self.graph == "static" else None)
             outs.append(x)
         return self.proj(torch.cat(outs, dim=1)).transpose(1, 2)

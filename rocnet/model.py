@@ -39,7 +39,8 @@ class AttentionLayer(nn.Module):
 class RoCNet(nn.Module):
     """RoCNet: matches two point clouds and returns a log-assignment with dustbins.
 
-    1. DGCNN descriptors f^X, f^Y of both clouds (shared weights).
+    1. DGCNN descriptors f^X, f^Y of both clouds (shared weights); from xyz (the paper's) or
+       from point-pair features (``dgcnn_input: ppf``, rotation-invariant).
     2. Angles between the sign-fixed PCA normals of every pair of points in each cloud, and
        their sinusoidal embedding e_ij = g(theta_ij) W_E (eq. 2).
     3. L times: geometric self-attention inside each cloud (eqs. 3-4), then cross-attention
@@ -52,7 +53,12 @@ class RoCNet(nn.Module):
         super().__init__()
         self.config = config = config or ModelConfig()
         self.descriptor = DGCNN(
-            config.dim, tuple(config.dgcnn_channels), config.dgcnn_k, config.dgcnn_graph
+            config.dim,
+            tuple(config.dgcnn_channels),
+            config.dgcnn_k,
+            config.dgcnn_graph,
+            config.dgcnn_input,
+            signed=config.normal_angle == "signed",
         )
         self.embedding = NormalAngleEmbedding(config.dim, config.angle_tau)
         self.layers = nn.ModuleList(
@@ -86,7 +92,8 @@ class RoCNet(nn.Module):
         ``mode`` overrides ``config.attention_mode`` ("binned" or "exact").
         """
         mode = mode or self.config.attention_mode
-        x, y = self.descriptor(src), self.descriptor(tgt)  # (B, N, D), (B, M, D)
+        x = self.descriptor(src, src_normals)  # (B, N, D)
+        y = self.descriptor(tgt, tgt_normals)  # (B, M, D)
         geo_x, geo_y = self._geometry(src_normals, mode), self._geometry(tgt_normals, mode)
         for layer in self.layers:
             x, y = layer(x, y, geo_x, geo_y)
