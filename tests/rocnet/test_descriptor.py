@@ -47,3 +47,29 @@ def test_dgcnn_features_do_not_depend_on_the_point_order():
     with torch.no_grad():
         a, b = net(pts), net(pts[:, perm])
     torch.testing.assert_close(a[:, perm], b, rtol=1e-4, atol=1e-5)
+
+
+def test_point_pair_features_are_those_of_each_edge_and_blind_to_pose_and_sign():
+    from scipy.spatial.transform import Rotation
+
+    from rocnet.descriptor import point_pair_features
+
+    x = torch.tensor([[[0.0, 0.0, 0.0], [0.0, 0.0, 2.0], [1.0, 0.0, 0.0]]])
+    n = torch.tensor([[[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]])
+    idx = torch.tensor([[[0, 1, 2], [1, 0, 2], [2, 0, 1]]])
+    f = point_pair_features(x, n, idx, signed=True)  # (1, 4, 3, 3)
+    # edge 0 -> 1: d = (0, 0, 2): |d| = 2, cos(n_0, d) = 1, cos(n_1, d) = 0, cos(n_0, n_1) = 0
+    torch.testing.assert_close(f[0, :, 0, 1], torch.tensor([2.0, 1.0, 0.0, 0.0]))
+    # edge 0 -> 2: d = (1, 0, 0): cos(n_0, n_2) = -1, and 1 unsigned
+    torch.testing.assert_close(f[0, :, 0, 2], torch.tensor([1.0, 0.0, 0.0, -1.0]))
+    torch.testing.assert_close(f[0, :, 0, 0], torch.tensor([0.0, 0.0, 0.0, 1.0]))  # self edge
+    assert point_pair_features(x, n, idx, signed=False)[0, 3, 0, 2] == 1.0
+
+    g = torch.Generator().manual_seed(0)
+    pts = torch.randn(2, 64, 3, generator=g)
+    nrm = torch.nn.functional.normalize(torch.randn(2, 64, 3, generator=g), dim=-1)
+    graph = knn(pts.transpose(1, 2), 8)
+    rot = torch.tensor(Rotation.random(random_state=1).as_matrix()).float()
+    flip = torch.where(torch.rand(2, 64, 1, generator=g) < 0.5, -1.0, 1.0)
+    moved = point_pair_features(pts @ rot.T - 3.0, nrm @ rot.T * flip, graph, signed=False)
+    torch.testing.assert_close(moved, point_pair_features(pts, nrm, graph, signed=False))

@@ -105,3 +105,36 @@ def test_paper_defaults():
     c = ModelConfig()
     assert (c.dim, c.heads, c.layers, c.dgcnn_k) == (96, 4, 6, 20)
     assert (c.normal_radius, c.normal_max_nn, c.gap_alpha) == (0.3, 128, 0.5)
+
+
+@pytest.mark.parametrize("dgcnn_input", ["xyz", "ppf"])
+def test_only_a_ppf_model_matches_a_rotated_cloud_as_it_matched_the_original(dgcnn_input):
+    """``dgcnn_input: ppf`` makes the whole network rotation-invariant: a scan at any pose gets
+    the same matches. The paper's xyz input must learn the rotations, and sees this one anew."""
+    from dataclasses import replace
+
+    from scipy.spatial.transform import Rotation
+
+    torch.manual_seed(0)
+    model = RoCNet(replace(TINY, dgcnn_input=dgcnn_input, normal_angle="unsigned")).eval()
+    g = torch.Generator().manual_seed(4)
+    src, tgt = torch.randn(1, 48, 3, generator=g), torch.randn(1, 40, 3, generator=g)
+    ns = torch.nn.functional.normalize(torch.randn(1, 48, 3, generator=g), dim=-1)
+    nt = torch.nn.functional.normalize(torch.randn(1, 40, 3, generator=g), dim=-1)
+    rot = torch.tensor(Rotation.from_euler("xyz", [170, -60, 95], degrees=True).as_matrix())
+    rot = rot.float()
+    flip = torch.where(torch.rand(1, 48, 1, generator=g) < 0.3, -1.0, 1.0)
+    with torch.no_grad():
+        a = model(src, tgt, ns, nt)["log_assignment"]
+        b = model(src @ rot.T + 0.7, tgt, ns @ rot.T * flip, nt)["log_assignment"]
+    if dgcnn_input == "ppf":
+        torch.testing.assert_close(b, a, atol=1e-4, rtol=0)
+    else:
+        assert (b - a).abs().max() > 1e-2
+
+
+def test_a_ppf_descriptor_without_normals_is_a_clear_error():
+    from rocnet.descriptor import DGCNN
+
+    with pytest.raises(ValueError, match="needs the points' normals"):
+        DGCNN(16, (8, 8), k=4, inputs="ppf")(torch.randn(1, 10, 3))
