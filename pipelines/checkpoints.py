@@ -63,21 +63,37 @@ def save(
         ) from e
 
 
+FIRST_LAYER = "descriptor.convs.0."  # what ``dgcnn_input`` changes
+
+
 def init_weights(model: RoCNet, path: str, device: torch.device) -> None:
     """Load a checkpoint's weights into ``model`` (fine-tuning). The weights must fit this
     run's model; settings that hold no weights (the DGCNN graph, Sinkhorn's iterations) may
-    differ, and the differences are printed."""
+    differ, and the differences are printed. A different ``dgcnn_input`` changes only the first
+    DGCNN layer: that layer starts afresh and every other weight is loaded."""
     payload = load_checkpoint(path, map_location=device)
     theirs = config_to_dict(from_dict(ModelConfig, payload["model_config"], where=path))
     ours = config_to_dict(model.config)
+    weights = payload["model"]
+    fresh = FIRST_LAYER if theirs["dgcnn_input"] != ours["dgcnn_input"] else ""
+    if fresh:
+        weights = {k: v for k, v in weights.items() if not k.startswith(fresh)}
     try:
-        model.load_state_dict(payload["model"])
+        missing, unexpected = model.load_state_dict(weights, strict=not fresh)
     except RuntimeError as e:
         raise ValueError(
             f"init_from {path}: its weights do not fit this run's model ({str(e).splitlines()[0]})"
         ) from None
+    if unexpected or any(not k.startswith(fresh) for k in missing):
+        misfit = [k for k in missing if not k.startswith(fresh)] + list(unexpected)
+        raise ValueError(f"init_from {path}: its weights do not fit this run's model ({misfit})")
     changed = {k: (theirs[k], ours[k]) for k in ours if theirs[k] != ours[k]}
-    print(f"[init_from] {path}" + (f"; changed: {changed}" if changed else ""), file=sys.stderr)
+    print(
+        f"[init_from] {path}"
+        + (f"; changed: {changed}" if changed else "")
+        + (f"; starts afresh: {fresh}*" if fresh else ""),
+        file=sys.stderr,
+    )
 
 
 def param_checksum(model: torch.nn.Module) -> str:

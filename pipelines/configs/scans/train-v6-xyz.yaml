@@ -13,7 +13,7 @@ model:
   dgcnn_input: xyz
   sinkhorn_iters: 50
   normal_angle: unsigned
-steps: 4500
+steps: 7500  # planned 4500, raised to 7500 at step 250; both stopped at step 2,000 (docs/method.md)
 lr: 5.0e-4
 warmup_steps: 200
 seed: 6
