@@ -99,6 +99,10 @@ class PoseConfig:
     # Calibrated on validation pairs (docs/evaluation.md, "When a result is a success").
     min_fitness: float = 0.4
     min_match_inliers: float = 0.3
+    # Try src in the 24 orientations of a cube (the octahedral group) and keep the pose with the
+    # most RANSAC inliers: for scans whose relative rotation may be beyond the model's training
+    # range (45 degrees per axis). 24 times the network and RANSAC time (docs/method.md).
+    rotation_search: bool = False
 
     def __post_init__(self) -> None:
         _check(self.top_k >= 3, "top_k must be >= 3")

@@ -15,9 +15,10 @@ import numpy as np
 import open3d as o3d
 import torch
 from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
 
 from rocnet.config import ModelConfig, PoseConfig
-from rocnet.geometry import apply_transform, compose, object_radius, similarity
+from rocnet.geometry import apply_transform, compose, make_transform, object_radius, similarity
 from rocnet.io import validate_cloud
 from rocnet.matching import mutual_max
 from rocnet.model import RoCNet
@@ -275,6 +276,38 @@ def judge(fitness: float, match_inliers: float, pose: PoseConfig) -> str:
     return ""
 
 
+def trial_rotations(search: bool) -> np.ndarray:
+    """The orientations ``register`` tries src in: (24, 3, 3), the rotations of a cube (the
+    identity first), or the identity alone."""
+    if not search:
+        return np.eye(3)[None]
+    cube = Rotation.create_group("O").as_matrix()
+    first = np.argmin(np.abs(cube - np.eye(3)).sum((1, 2)))
+    return np.concatenate([cube[first : first + 1], np.delete(cube, first, axis=0)])
+
+
+def match_and_pose(model: RoCNet, prep: Prepared, q: np.ndarray, pose: PoseConfig, timings):
+    """The network on (q src, tgt), its K_c best matches and a pose for them (q src -> tgt);
+    adds to ``timings``' "network" and "pose". -> src rows, tgt rows, probabilities, estimate"""
+    t = time.perf_counter()
+    like = next(model.parameters())
+    xs = prep.src @ q.T
+    inputs = prep.tensors(like=like)
+    inputs["src"] = torch.as_tensor(xs, dtype=like.dtype, device=like.device)[None]
+    inputs["src_normals"] = inputs["src_normals"] @ torch.as_tensor(q.T, dtype=like.dtype)
+    with torch.inference_mode(), autocast(pose.precision, like.device):
+        out = model(**inputs)
+        rows, cols, scores = select_matches(out["log_assignment"], pose.top_k)
+    timings["network"] += time.perf_counter() - t
+    t = time.perf_counter()
+    if pose.estimator == "ransac":
+        est = ransac_with(xs[rows], prep.tgt[cols], pose)
+    else:
+        est = svd_pose(xs[rows], prep.tgt[cols])
+    timings["pose"] += time.perf_counter() - t
+    return rows, cols, scores, est
+
+
 def register(
     src,
     tgt,
@@ -326,25 +359,18 @@ def register(
         grid = np.random.default_rng(pose.seed + 1)
         dense = tuple(c[voxel_subset(c, voxel, grid)] if voxel > 0 else c for c in (src, tgt))
     prep = prepare(src[idx_s], tgt[idx_t], cfg, pose.normalize, dense)
-    xs, xt = prep.src, prep.tgt
     timings["prepare"] = time.perf_counter() - t0
 
-    # 2. The network, then mutual max and the K_c best matches.
-    t = time.perf_counter()
-    like = next(model.parameters())
-    with torch.inference_mode(), autocast(pose.precision, like.device):
-        out = model(**prep.tensors(like=like))
-        rows, cols, scores = select_matches(out["log_assignment"], pose.top_k)
-    timings["network"] = time.perf_counter() - t
-
-    # 3. Pose from the matches (normalised frames), then optional ICP.
-    t = time.perf_counter()
-    if pose.estimator == "ransac":
-        est = ransac_with(xs[rows], xt[cols], pose)
-    else:
-        est = svd_pose(xs[rows], xt[cols])
-    timings["pose"] = time.perf_counter() - t
-    transform, fitness, rmse = est.transform, 0.0, 0.0
+    # 2. The network, then mutual max and the K_c best matches; 3. a pose from them
+    # (normalised frames). With ``rotation_search``, for src in each trial orientation q, the
+    # pose of most inliers: T' = T_q q.
+    timings["network"] = timings["pose"] = 0.0
+    trials = [
+        (*match_and_pose(model, prep, q, pose, timings), q)
+        for q in trial_rotations(pose.rotation_search)
+    ]  # the first of the most inliers (the identity's on a tie)
+    rows, cols, scores, est, q = max(trials, key=lambda r: (r[3].success, r[3].inliers.sum()))
+    transform, fitness, rmse = compose(est.transform, make_transform(q, np.zeros(3))), 0.0, 0.0
     if est.success:  # ICP and the quality measures: the whole clouds (normalised), thinned once
         t = time.perf_counter()
         clouds = whole_clouds(

@@ -163,3 +163,33 @@ def test_success_means_a_pose_that_passes_the_quality_thresholds():
     assert strict.to_dict()["pose_found"] is True
     wrong = register(pair.src, pair.tgt[:, [1, 2, 0]], model)  # another shape, in effect
     assert not wrong.success
+
+
+def test_rotation_search_registers_a_scan_turned_beyond_the_training_range():
+    """The shipped model saw rotations of up to 45 degrees per axis. A pair turned by (150, -40,
+    70) degrees is registered with ``rotation_search``: src tried in the 24 orientations of a
+    cube, the pose of most inliers kept, and mapped back to the input frames."""
+    from scipy.spatial.transform import Rotation
+
+    from datagen.pairs import ProtocolParams
+    from datagen.shapes import make_shape
+    from rocnet.geometry import make_transform
+    from rocnet.registration import trial_rotations
+
+    cube = trial_rotations(True)
+    assert cube.shape == (24, 3, 3) and np.allclose(cube[0], np.eye(3))
+    assert np.allclose(np.linalg.det(cube), 1.0)
+    assert len({tuple(np.round(c, 6).ravel()) for c in cube}) == 24
+    assert trial_rotations(False).shape == (1, 3, 3)
+
+    pair = make_pair(
+        make_shape(11, 0).points, "partial_noise", np.random.default_rng(3), ProtocolParams()
+    )
+    turn = make_transform(
+        Rotation.from_euler("xyz", [150, -40, 70], degrees=True).as_matrix(), np.zeros(3)
+    )
+    truth = turn @ pair.transform
+    result = register(pair.src, apply_transform(pair.tgt, turn), rotation_search=True)
+    assert result.success, result.reason
+    assert rotation_angle_deg(result.transform[:3, :3].T @ truth[:3, :3]) < 5.0
+    assert np.linalg.norm(result.transform[:3, 3] - truth[:3, 3]) < 0.05

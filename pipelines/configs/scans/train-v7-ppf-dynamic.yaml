@@ -15,7 +15,7 @@ model:
   dgcnn_input: ppf
   sinkhorn_iters: 50
   normal_angle: unsigned
-steps: 4000
+steps: 4000  # stopped at step 1,236, behind the static candidate at the step-1,000 validation (docs/method.md)
 lr: 3.0e-4
 warmup_steps: 200
 seed: 7

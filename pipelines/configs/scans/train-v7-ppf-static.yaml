@@ -15,7 +15,7 @@ model:
   dgcnn_input: ppf
   sinkhorn_iters: 50
   normal_angle: unsigned
-steps: 4000
+steps: 6000  # planned 4000; raised to 6000 at step 1,250, when the dynamic candidate was stopped and this one got the machine (2 threads)
 lr: 3.0e-4
 warmup_steps: 200
 seed: 7
