@@ -294,7 +294,7 @@ def match_and_pose(model: RoCNet, prep: Prepared, q: np.ndarray, pose: PoseConfi
     xs = prep.src @ q.T
     inputs = prep.tensors(like=like)
     inputs["src"] = torch.as_tensor(xs, dtype=like.dtype, device=like.device)[None]
-    inputs["src_normals"] = inputs["src_normals"] @ torch.as_tensor(q.T, dtype=like.dtype)
+    inputs["src_normals"] = inputs["src_normals"] @ torch.as_tensor(q.T).to(like)
     with torch.inference_mode(), autocast(pose.precision, like.device):
         out = model(**inputs)
         rows, cols, scores = select_matches(out["log_assignment"], pose.top_k)
