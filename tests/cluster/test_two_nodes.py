@@ -204,13 +204,15 @@ def test_datagen_runs_on_both_nodes_and_survives_a_dead_worker_node(cluster, tmp
     worker = cluster.add_worker()
     cluster.wait_for_nodes(2)
     out = tmp_path / "shards"
+    # Enough shards that the head node alone takes several seconds (each node has one CPU): on
+    # a fast machine the head wrote all of 16 small shards before the worker node's first task.
     job = cluster.rocnet(
         "datagen",
         "--out",
         str(out),
-        "source.count=16",
-        "pairs_per_shape=2",
-        "shard_size=2",
+        "source.count=48",
+        "pairs_per_shape=4",
+        "shard_size=4",
         "source.points=2048",
         cwd=tmp_path,
     )
@@ -224,7 +226,7 @@ def test_datagen_runs_on_both_nodes_and_survives_a_dead_worker_node(cluster, tmp
     wait(job)
     manifest = json.loads((out / "manifest.json").read_text())
     shards = sorted(p.name for p in out.glob("shard-*.tar"))
-    assert manifest["num_samples"] == 32 and len(shards) == 16 == len(manifest["shards"])
+    assert manifest["num_samples"] == 192 and len(shards) == 48 == len(manifest["shards"])
     assert shards == sorted(s["name"] for s in manifest["shards"])  # each once
     assert len(shard_nodes(out)) == 2  # tasks ran on the head and on the worker
     assert {s["node_id"] for s in manifest["shards"]} == shard_nodes(out)
