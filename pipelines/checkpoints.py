@@ -84,8 +84,8 @@ def init_weights(model: RoCNet, path: str, device: torch.device) -> None:
         raise ValueError(
             f"init_from {path}: its weights do not fit this run's model ({str(e).splitlines()[0]})"
         ) from None
-    if unexpected or any(not k.startswith(fresh) for k in missing):
-        misfit = [k for k in missing if not k.startswith(fresh)] + list(unexpected)
+    misfit = [k for k in missing if not k.startswith(fresh)] + list(unexpected)
+    if misfit:
         raise ValueError(f"init_from {path}: its weights do not fit this run's model ({misfit})")
     changed = {k: (theirs[k], ours[k]) for k in ours if theirs[k] != ours[k]}
     print(

@@ -31,14 +31,23 @@ def knn(x: torch.Tensor, k: int) -> torch.Tensor:
         return rank.topk(k=min(k, n), dim=-1, sorted=False).indices
 
 
+def flat_graph(idx: torch.Tensor) -> torch.Tensor:
+    """Graph idx (B, N, k) -> (B N k,) row indices into the (B N, C) flattened batch."""
+    b, n, _ = idx.shape
+    return (idx + torch.arange(b, device=idx.device)[:, None, None] * n).reshape(-1)
+
+
+def gather(values: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
+    """values: (B, N, C), graph idx (B, N, k) -> each point's neighbours' values (B, N, k, C)."""
+    b, n, c = values.shape
+    return values.reshape(b * n, c).index_select(0, flat_graph(idx)).view(*idx.shape, c)
+
+
 def edge_features(x: torch.Tensor, k: int, idx: torch.Tensor | None = None) -> torch.Tensor:
     """x: (B, D, N) -> EdgeConv input [x_j - x_i, x_i]: (B, 2D, N, k); ``idx`` (B, N, k) is
     the graph, by default the kNN of x itself."""
     idx = knn(x, k) if idx is None else idx  # (B, N, k)
-    b, d, n = x.shape
-    flat = x.transpose(1, 2).reshape(b * n, d)
-    offset = torch.arange(b, device=x.device)[:, None, None] * n
-    nbrs = flat[(idx + offset).reshape(-1)].view(b, n, -1, d)  # (B, N, k, D)
+    nbrs = gather(x.transpose(1, 2), idx)  # (B, N, k, D)
     centre = x.transpose(1, 2)[:, :, None, :].expand_as(nbrs)
     return torch.cat([nbrs - centre, centre], dim=-1).permute(0, 3, 1, 2)
 
@@ -82,8 +91,8 @@ class EdgeConv(nn.Module):
         pts = x.transpose(1, 2)  # (B, N, D)
         a = pts @ w[:, :d].T  # (B, N, C), the neighbour's part
         c = pts @ (w[:, d:] - w[:, :d]).T  # (B, N, C), the centre's part
-        flat = (idx + torch.arange(b, device=x.device)[:, None, None] * n).reshape(-1)
-        nbrs = a.reshape(b * n, -1).index_select(0, flat).view(b, n, k, -1)  # (B, N, k, C): a_j
+        flat = flat_graph(idx)
+        nbrs = gather(a, idx)  # (B, N, k, C): a_j
         lo, hi = torch.aminmax(nbrs, dim=2)  # (B, N, C)
         # GroupNorm statistics of the edges a_j + c_i over (channels of a group, N, k), in fp32.
         deg = torch.zeros(b * n, device=x.device, dtype=a.dtype)
@@ -116,10 +125,7 @@ def point_pair_features(
     between views; docs/method.md). The self edge (d = 0) gets cos(n, d) = 0."""
     with full_precision(points.device):
         points, normals = points.float(), normals.float()
-        b, n, _ = points.shape
-        flat = (idx + torch.arange(b, device=points.device)[:, None, None] * n).reshape(-1)
-        nbr_x = points.reshape(b * n, 3).index_select(0, flat).view(*idx.shape, 3)  # (B, N, k, 3)
-        nbr_n = normals.reshape(b * n, 3).index_select(0, flat).view(*idx.shape, 3)
+        nbr_x, nbr_n = gather(points, idx), gather(normals, idx)  # (B, N, k, 3)
         d = nbr_x - points[:, :, None, :]
         length = d.norm(dim=-1)  # (B, N, k)
         unit = d / length.clamp_min(1e-8)[..., None]

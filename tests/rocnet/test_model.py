@@ -9,6 +9,14 @@ from rocnet.model import save_checkpoint
 from tests.helpers import TINY, tensors
 
 
+def random_clouds(g: torch.Generator, n: int, m: int):
+    """Two random clouds (1, n, 3), (1, m, 3) and random unit normals for them."""
+    src, tgt = torch.randn(1, n, 3, generator=g), torch.randn(1, m, 3, generator=g)
+    ns = torch.nn.functional.normalize(torch.randn(1, n, 3, generator=g), dim=-1)
+    nt = torch.nn.functional.normalize(torch.randn(1, m, 3, generator=g), dim=-1)
+    return src, tgt, ns, nt
+
+
 def test_a_tiny_model_overfits_one_pair(overfit):
     """The loss falls tenfold and the mutual-max matches reach 90% precision (80 steps)."""
     first, last = np.mean(overfit.losses[:3]), np.mean(overfit.losses[-3:])
@@ -20,9 +28,7 @@ def test_assignment_is_permutation_equivariant():
     torch.manual_seed(0)
     model = RoCNet(TINY).eval()
     g = torch.Generator().manual_seed(1)
-    src, tgt = torch.randn(1, 60, 3, generator=g), torch.randn(1, 50, 3, generator=g)
-    ns = torch.nn.functional.normalize(torch.randn(1, 60, 3, generator=g), dim=-1)
-    nt = torch.nn.functional.normalize(torch.randn(1, 50, 3, generator=g), dim=-1)
+    src, tgt, ns, nt = random_clouds(g, 60, 50)
     perm = torch.randperm(60, generator=g)
     with torch.no_grad():
         a = model(src, tgt, ns, nt)["log_assignment"]
@@ -39,9 +45,7 @@ def test_only_an_unsigned_model_ignores_which_sign_the_normals_got(normal_angle)
     torch.manual_seed(0)
     model = RoCNet(replace(TINY, normal_angle=normal_angle, attention_mode="exact")).eval()
     g = torch.Generator().manual_seed(3)
-    src, tgt = torch.randn(1, 48, 3, generator=g), torch.randn(1, 40, 3, generator=g)
-    ns = torch.nn.functional.normalize(torch.randn(1, 48, 3, generator=g), dim=-1)
-    nt = torch.nn.functional.normalize(torch.randn(1, 40, 3, generator=g), dim=-1)
+    src, tgt, ns, nt = random_clouds(g, 48, 40)
     flip = torch.where(torch.rand(1, 48, 1, generator=g) < 0.3, -1.0, 1.0)
     with torch.no_grad():
         a = model(src, tgt, ns, nt)["log_assignment"]
@@ -118,9 +122,7 @@ def test_only_a_ppf_model_matches_a_rotated_cloud_as_it_matched_the_original(dgc
     torch.manual_seed(0)
     model = RoCNet(replace(TINY, dgcnn_input=dgcnn_input, normal_angle="unsigned")).eval()
     g = torch.Generator().manual_seed(4)
-    src, tgt = torch.randn(1, 48, 3, generator=g), torch.randn(1, 40, 3, generator=g)
-    ns = torch.nn.functional.normalize(torch.randn(1, 48, 3, generator=g), dim=-1)
-    nt = torch.nn.functional.normalize(torch.randn(1, 40, 3, generator=g), dim=-1)
+    src, tgt, ns, nt = random_clouds(g, 48, 40)
     rot = torch.tensor(Rotation.from_euler("xyz", [170, -60, 95], degrees=True).as_matrix())
     rot = rot.float()
     flip = torch.where(torch.rand(1, 48, 1, generator=g) < 0.3, -1.0, 1.0)
