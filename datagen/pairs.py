@@ -32,7 +32,13 @@ import open3d as o3d
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-from rocnet.geometry import apply_transform, object_radius, random_pose
+from rocnet.geometry import (
+    apply_transform,
+    object_radius,
+    random_pose,
+    random_turn,
+    turn_about_centroid,
+)
 
 PROTOCOLS = (
     "clean",
@@ -68,6 +74,10 @@ class ProtocolParams:
     grazing_deg: float = 80.0  # surface seen more obliquely than this is not returned
     outlier_ratio: float = 0.02  # share of a view replaced by points uniform in its bounds
     min_overlap: float = 0.3  # camera pairs seeing less in common are drawn again (10 tries)
+    # After the pose, the target turned about its centroid by up to turn_deg degrees about a
+    # random axis (rocnet.geometry.random_turn): real scans come each in its own sensor's frame,
+    # so their relative rotation holds the view change as well as the pose. 0: none.
+    turn_deg: float = 0.0
 
 
 @dataclass
@@ -122,6 +132,20 @@ def make_pair(
     p = params or ProtocolParams()
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown protocol {protocol!r}; known: {', '.join(PROTOCOLS)}")
+    if not 0 <= p.turn_deg <= 180:
+        raise ValueError(f"params.turn_deg must be in [0, 180] degrees, got {p.turn_deg}")
+    pair = _protocol_pair(points, protocol, rng, p)
+    if p.turn_deg > 0:
+        turn = turn_about_centroid(pair.tgt, random_turn(rng, p.turn_deg))
+        pair.tgt = apply_transform(pair.tgt, turn).astype(pair.tgt.dtype)
+        pair.transform = turn @ pair.transform
+        pair.meta["turn_deg"] = p.turn_deg
+    return pair
+
+
+def _protocol_pair(
+    points: np.ndarray, protocol: str, rng: np.random.Generator, p: ProtocolParams
+) -> Pair:
     if protocol == "virtual_scan":
         return virtual_scan_pair(points, rng, p)
     independent = protocol in ("independent", "low_overlap_independent")

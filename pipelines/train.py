@@ -68,6 +68,9 @@ class TrainConfig:
     register: bool = True
     init_from: str | None = None  # fine-tune: start from this checkpoint's weights (same model)
     precision: str = "auto"  # fp32 | bf16 | auto (rocnet.precision)
+    # Augmentation: each training target turned by up to this many degrees about a random axis
+    # (rocnet.data.RandomTurns), as two real scans differ by their view change. 0: none.
+    turn_deg: float = 0.0
 
 
 def lr_at(step: int, total: int, cfg: TrainConfig) -> float:
@@ -151,6 +154,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
         seed=cfg.seed,
         stats=stats,
         normalize=True,
+        turn_deg=cfg.turn_deg,
     )
     consumed = state.step * cfg.grad_accum
     batches = take(itertools.islice(stream, consumed, None), (steps - state.step) * cfg.grad_accum)

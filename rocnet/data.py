@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from rocnet.geometry import apply_transform
+from rocnet.geometry import apply_transform, random_turn, turn_about_centroid
 from rocnet.matching import dense_assignment
 from rocnet.registration import normaliser
 
@@ -98,6 +98,32 @@ def normalise_sample(sample: dict) -> dict:
     return out
 
 
+def turn_target(sample: dict, rotation: np.ndarray) -> dict:
+    """The sample with its target turned by (3, 3) ``rotation`` about the target's centroid:
+    points and normals turn, the pose follows, the matches stay (PCA normals and eq. (1)'s
+    sign turn with the cloud)."""
+    turn = turn_about_centroid(sample["tgt"], rotation)
+    out = dict(sample)
+    out["tgt"] = apply_transform(sample["tgt"], turn).astype(np.float32)
+    out["tgt_normals"] = (sample["tgt_normals"] @ rotation.T).astype(np.float32)
+    out["pose"] = turn @ sample["pose"]
+    return out
+
+
+class RandomTurns:
+    """A webdataset map stage: each sample's target turned by ``random_turn(max_angle_deg)``,
+    from one seeded generator, so a stream read again from its start turns alike."""
+
+    def __init__(self, max_angle_deg: float, seed: int):
+        if not 0 < max_angle_deg <= 180:
+            raise ValueError(f"turn_deg must be in (0, 180] degrees, got {max_angle_deg}")
+        self.max_angle_deg = max_angle_deg
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, sample: dict) -> dict:
+        return turn_target(sample, random_turn(self.rng, self.max_angle_deg))
+
+
 def dense_gt(corr: np.ndarray, n: int, m: int) -> torch.Tensor:
     """(K, 2) true matches -> the dense (N+1, M+1) assignment the gap loss takes."""
     return dense_assignment(torch.as_tensor(corr), n, m)
@@ -162,6 +188,7 @@ def reader(
     seed: int = 0,
     stats: ReadStats | None = None,
     normalize: bool = False,
+    turn_deg: float = 0.0,
 ) -> Iterable[dict]:
     """A webdataset pipeline over ``urls`` (local paths or ``pipe:`` URLs) -> batches.
 
@@ -171,11 +198,15 @@ def reader(
     (evaluation): one pass over this rank's share of the shards (``split_by_rank``).
     Corrupt shards and malformed samples are skipped, counted in ``stats`` and logged.
     ``normalize=True`` yields samples in ``register``'s frame (``normalise_sample``), as
-    training and validation want them.
+    training and validation want them. ``turn_deg > 0`` (training augmentation) turns each
+    target by up to that many degrees about a random axis (``RandomTurns``), seeded by
+    (seed, rank).
     """
     import webdataset as wds
 
     stats = stats if stats is not None else ReadStats()
+    if not 0 <= turn_deg <= 180:
+        raise ValueError(f"turn_deg must be in [0, 180] degrees, got {turn_deg}")
     if not urls:
         raise ValueError("no shards to read")
     if resampled:
@@ -192,6 +223,7 @@ def reader(
     stages += [
         wds.map(decode_sample, handler=stats.sample_handler),
         *([wds.map(normalise_sample)] if normalize else []),
+        *([wds.map(RandomTurns(turn_deg, seed * 1_000_003 + rank))] if turn_deg > 0 else []),
         wds.batched(batch_size, collation_fn=collate, partial=not resampled),
     ]
     pipeline = wds.DataPipeline(*stages)

@@ -61,6 +61,21 @@ def random_pose(
     return make_transform(rotation, translation)
 
 
+def random_turn(rng: np.random.Generator, max_angle_deg: float) -> np.ndarray:
+    """A (3, 3) rotation about a uniformly random axis by an angle U[0, max_angle_deg]: the
+    view change between two range scans, which each come in their own sensor's frame."""
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    angle = np.radians(rng.uniform(0.0, max_angle_deg))
+    return Rotation.from_rotvec(angle * axis).as_matrix()
+
+
+def turn_about_centroid(points: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """(4, 4): ``rotation`` about the centroid of (N, 3) ``points``."""
+    centre = points.mean(0)
+    return make_transform(rotation, centre - rotation @ centre)
+
+
 def kabsch(src: np.ndarray, tgt: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
     """Weighted Procrustes: the rigid (4, 4) transform minimising sum w |R src + t - tgt|^2.
 
