@@ -4,7 +4,7 @@ from scipy.spatial.transform import Rotation
 
 from datagen.pairs import PROTOCOLS, ProtocolParams, make_pair
 from datagen.shapes import NUM_CATEGORIES, make_shape
-from rocnet.geometry import apply_transform
+from rocnet.geometry import apply_transform, rotation_angle_deg
 
 
 def test_shapes_are_deterministic_and_inside_the_unit_sphere():
@@ -73,3 +73,26 @@ def test_a_shape_too_small_for_the_protocol_is_refused():
         make_pair(np.zeros((100, 3)), "clean", np.random.default_rng(0))
     with pytest.raises(ValueError, match="needs 2048"):
         make_pair(np.zeros((1500, 3)), "independent", np.random.default_rng(0))
+
+
+def test_a_turned_target_keeps_its_matches_and_turns_the_pair_by_up_to_turn_deg():
+    points = make_shape(3, 0).points
+    plain, turned = ProtocolParams(), ProtocolParams(turn_deg=90.0)
+    extra = []
+    for i in range(40):
+        a = make_pair(points, "partial_noise", np.random.default_rng(i), plain)
+        b = make_pair(points, "partial_noise", np.random.default_rng(i), turned)
+        np.testing.assert_array_equal(a.src, b.src)  # the same pair, then turned
+        np.testing.assert_array_equal(a.corr, b.corr)
+        np.testing.assert_allclose(correspondence_error(a), correspondence_error(b), atol=1e-5)
+        np.testing.assert_allclose(b.tgt.mean(0), a.tgt.mean(0), atol=1e-5)  # about its centroid
+        extra.append(rotation_angle_deg(b.transform[:3, :3] @ a.transform[:3, :3].T))
+        assert b.meta["turn_deg"] == 90.0
+    assert max(extra) <= 90.0 + 1e-6 and min(extra) < 30 and max(extra) > 60
+
+
+def test_a_turn_beyond_half_a_circle_is_refused():
+    with pytest.raises(ValueError, match="turn_deg must be in"):
+        make_pair(
+            make_shape(1, 0).points, "clean", np.random.default_rng(0), ProtocolParams(turn_deg=200)
+        )

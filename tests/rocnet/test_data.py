@@ -1,0 +1,74 @@
+"""The training reader's target turns (TrainConfig.turn_deg): the matches stay true, the pose
+follows, and the turns repeat for a seed."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from datagen.pairs import ProtocolParams, make_pair
+from datagen.shapes import make_shape
+from datagen.shards import write_shard
+from rocnet.data import encode_sample, reader
+from rocnet.geometry import apply_transform, rotation_angle_deg
+from rocnet.normals import estimate_normals
+
+
+@pytest.fixture(scope="module")
+def shard(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("shards")
+    points = make_shape(4, 0).points
+    params = ProtocolParams(num_points=256, partial_points=192)
+    samples = []
+    for i in range(6):
+        pair = make_pair(points, "partial_noise", np.random.default_rng(i), params)
+        arrays = {
+            "src.npy": pair.src,
+            "tgt.npy": pair.tgt,
+            "src_normals.npy": estimate_normals(pair.src),
+            "tgt_normals.npy": estimate_normals(pair.tgt),
+            "corr.npy": pair.corr,
+            "pose.npy": pair.transform,
+        }
+        samples.append(encode_sample(f"pair{i:03d}", arrays, pair.meta))
+    write_shard(str(folder), "shard-000000.tar", samples)
+    return [str(folder / "shard-000000.tar")]
+
+
+def read(urls, **kw):
+    return list(itertools.islice(reader(urls, normalize=True, **kw), 6))
+
+
+def match_residual(batch) -> np.ndarray:
+    n, m = batch["src"].shape[1], batch["tgt"].shape[1]
+    rows, cols = np.nonzero(batch["gt"][0, :n, :m].numpy() > 0.5)
+    moved = apply_transform(batch["src"][0].numpy()[rows], batch["pose"][0].numpy())
+    return np.linalg.norm(moved - batch["tgt"][0].numpy()[cols], axis=1)
+
+
+def test_turned_targets_keep_their_matches_and_normals_under_the_new_pose(shard):
+    plain, turned = read(shard), read(shard, turn_deg=90, seed=3)
+    extra = []
+    for a, b in zip(plain, turned, strict=True):
+        np.testing.assert_array_equal(a["src"], b["src"])
+        np.testing.assert_allclose(match_residual(a), match_residual(b), atol=1e-5)
+        turn = b["pose"][0].numpy()[:3, :3] @ a["pose"][0].numpy()[:3, :3].T
+        extra.append(rotation_angle_deg(turn))
+        # the normals turned with the points, and still fit them
+        np.testing.assert_allclose(
+            b["tgt_normals"][0].numpy(), a["tgt_normals"][0].numpy() @ turn.T, atol=1e-5
+        )
+        np.testing.assert_allclose(b["tgt"][0].numpy().mean(0), 0, atol=1e-5)
+    assert 1 < min(extra) and max(extra) <= 90 + 1e-4
+
+
+def test_the_turns_repeat_for_a_seed_and_differ_between_seeds(shard):
+    first, again, other = (read(shard, turn_deg=60, seed=s) for s in (5, 5, 6))
+    for a, b, c in zip(first, again, other, strict=True):
+        np.testing.assert_array_equal(a["tgt"], b["tgt"])
+        assert not np.allclose(a["tgt"], c["tgt"])
+
+
+def test_a_turn_out_of_range_is_refused_when_the_reader_is_built(shard):
+    with pytest.raises(ValueError, match="turn_deg must be in"):
+        reader(shard, turn_deg=-10)
