@@ -21,7 +21,7 @@ import numpy as np
 
 from rocnet.baselines import BASELINES, BaselineParams, classical_register
 from rocnet.config import PoseConfig
-from rocnet.geometry import object_radius
+from rocnet.geometry import object_radius, rotation_angle_deg
 from rocnet.metrics import match_inliers, pair_errors, registration_metrics
 from rocnet.ransac import ransac_with
 from rocnet.registration import register
@@ -68,6 +68,27 @@ def relative_recalls(group: list[dict]) -> dict[str, float]:
         f"recall_{deg:g}deg_{dist:g}r": float(np.mean((rot < deg) & (trans < dist)))
         for deg, dist in RELATIVE_RECALLS
     }
+
+
+# Bins of the true rotation angle (degrees) for ``recall_by_rotation``: how far a method
+# reaches beyond the rotations it was trained on (real scans differ by their view change).
+ROTATION_BINS = (0.0, 30.0, 60.0, 90.0, 180.0)
+
+
+def recall_by_rotation(rows: list[dict]) -> dict[str, dict[str, dict[str, tuple[float, int]]]]:
+    """Rows -> {protocol: {method: {"[lo, hi)": (recall (5 deg, 0.05r), pairs)}}}, the pairs
+    binned by the angle of their true rotation (``true_rot_deg``); empty bins are left out."""
+    deg, dist = RELATIVE_RECALLS[0]
+    key = f"recall_{deg:g}deg_{dist:g}r"
+    groups: dict[tuple[str, str, int], list[dict]] = defaultdict(list)
+    for r in rows:
+        b = int(np.searchsorted(ROTATION_BINS, r["true_rot_deg"], side="right")) - 1
+        groups[r["protocol"], r["method"], min(max(b, 0), len(ROTATION_BINS) - 2)].append(r)
+    out: dict[str, dict[str, dict[str, tuple[float, int]]]] = defaultdict(dict)
+    for (protocol, method, b), group in sorted(groups.items(), key=lambda kv: kv[0][2]):
+        label = f"[{ROTATION_BINS[b]:g}, {ROTATION_BINS[b + 1]:g})"
+        out[protocol].setdefault(method, {})[label] = (relative_recalls(group)[key], len(group))
+    return dict(out)
 
 
 def check_methods(methods) -> tuple[str, ...]:
@@ -152,6 +173,7 @@ def evaluate_pair(
             "trans_err": float(trans[0]),
             "seconds": seconds,
             "radius": object_radius(pair.src),
+            "true_rot_deg": float(rotation_angle_deg(np.asarray(pair.pose)[:3, :3])),
             "transform": transform.ravel().tolist(),
             "pose": np.asarray(pair.pose).ravel().tolist(),
             **quality,

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rocnet.evaluation import recall_by_rotation
 from rocnet.geometry import apply_transform
 from rocnet.io import atomic_write
 from rocnet.metrics import match_inliers
@@ -47,6 +48,7 @@ CSV_FIELDS = (
     "trans_err",
     "seconds",
     "radius",
+    "true_rot_deg",
     "kc_inlier_ratio",
     "match_correct",
     "match_predicted",
@@ -77,6 +79,18 @@ def markdown_table(
             else:
                 cells.append(fmt.format(v * 1000 if key == "seconds_median" else v))
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def rotation_table(methods: dict[str, dict[str, tuple[float, int]]]) -> str:
+    """{method: {bin: (recall, pairs)}} (``evaluation.recall_by_rotation``) -> Markdown: one
+    column per bin of the true rotation, "recall (pairs)" in each cell."""
+    bins = list(dict.fromkeys(b for cells in methods.values() for b in cells))
+    lines = ["| method | " + " | ".join(f"{b} deg" for b in bins) + " |"]
+    lines.append("|---|" + "---:|" * len(bins))
+    for method, cells in methods.items():
+        row = [f"{cells[b][0]:.2f} ({cells[b][1]})" if b in cells else "-" for b in bins]
+        lines.append(f"| {method} | " + " | ".join(row) + " |")
     return "\n".join(lines)
 
 
@@ -218,6 +232,12 @@ def write_report(
             cdf_figure(rows, protocol, png)
             md += [f"![error CDF, {protocol}](figures/{png.name})", ""]
             written.append(png)
+    by_rotation = recall_by_rotation([r for r in rows if "true_rot_deg" in r])
+    if by_rotation:
+        md += ["## Recall (5deg, 0.05r) by the true rotation", ""]
+        md += ["Pairs binned by the angle of their true rotation; pairs in brackets.", ""]
+        for protocol, methods in by_rotation.items():
+            md += [f"**{protocol}**", "", rotation_table(methods), ""]
     failed = [r for r in rows if not r["success"]]
     if failed:
         md += ["## Failures", "", "Counted in every error metric as the identity transform.", ""]

@@ -12,6 +12,7 @@ import mlflow
 import numpy as np
 import pytest
 import ray
+from scipy.spatial.transform import Rotation
 
 from datagen.pairs import ProtocolParams, make_pair
 from datagen.shapes import make_shape
@@ -24,10 +25,12 @@ from pipelines.promotion import decide_promotion
 from rocnet import RoCNet
 from rocnet.baselines import BASELINES, classical_register
 from rocnet.config import load_config
-from rocnet.evaluation import EvalPair, aggregate, evaluate_pair
+from rocnet.evaluation import EvalPair, aggregate, evaluate_pair, recall_by_rotation
+from rocnet.geometry import apply_transform, make_transform
 from rocnet.io import write_points
 from rocnet.model import save_checkpoint
 from rocnet.registry import log_and_register, resolve
+from rocnet.report import rotation_table
 from tests.helpers import TINY
 
 # Slow: a real local Ray with evaluator actors and MLflow runs.
@@ -115,6 +118,26 @@ def test_a_failed_pair_counts_as_identity_with_its_reason():
     assert aggregate(rows)["clean"]["oracle"]["failures"] == 1
 
 
+def test_recall_is_reported_by_the_true_rotation_of_the_pairs():
+    """ICP from the identity reaches small turns only; the oracle every turn: the table by the
+    true rotation shows where a method stops working."""
+    points = make_shape(6, 0, 512).points
+    rows = []
+    for i, angle in enumerate((10.0, 20.0, 45.0, 120.0, 150.0)):
+        rotation = Rotation.from_rotvec(np.radians(angle) * np.array([0.0, 1.0, 0.0]))
+        pose = make_transform(rotation.as_matrix(), np.zeros(3))
+        corr = np.stack([np.arange(len(points))] * 2, 1)
+        pair = EvalPair(f"p{i}", "clean", points, apply_transform(points, pose), pose, corr)
+        rows += evaluate_pair(pair, ["oracle", "icp"])
+    assert [round(r["true_rot_deg"]) for r in rows[::2]] == [10, 20, 45, 120, 150]
+    table = recall_by_rotation(rows)["clean"]
+    assert table["oracle"] == {"[0, 30)": (1.0, 2), "[30, 60)": (1.0, 1), "[90, 180)": (1.0, 2)}
+    assert table["icp"]["[0, 30)"] == (1.0, 2) and table["icp"]["[90, 180)"] == (0.0, 2)
+    md = rotation_table(table)
+    assert "| method | [0, 30) deg | [30, 60) deg | [90, 180) deg |" in md
+    assert "| icp | 1.00 (2) |" in md
+
+
 def test_two_ray_workers_evaluate_a_registered_model(registry):
     root, _ = registry
     cfg = config(
@@ -147,8 +170,10 @@ def test_two_ray_workers_evaluate_a_registered_model(registry):
     report = (out / "report.md").read_text()
     assert "| method | RMSE(R) | MAE(R) | RMSE(t) | MAE(t) |" in report
     assert "## clean" in report and "## partial_noise" in report
+    assert "## Recall (5deg, 0.05r) by the true rotation" in report
     with open(out / "pairs.csv") as f:
-        assert len(list(csv.DictReader(f))) == 24
+        lines = list(csv.DictReader(f))
+    assert len(lines) == 24 and all(0 <= float(r["true_rot_deg"]) <= 180 for r in lines)
     pngs = sorted((out / "figures").glob("*.png"))
     assert any(p.name.startswith("cdf_") for p in pngs)
     assert any(p.name.startswith("matches_") for p in pngs)

@@ -15,7 +15,7 @@ model:
   dgcnn_channels: [64, 64, 128]
   dgcnn_graph: dynamic
   sinkhorn_iters: 50
-steps: 12000
+steps: 10000  # planned 12000; cut at step 250 to fit the session (2 steps/s)
 lr: 3.0e-4
 warmup_steps: 100
 seed: 8
