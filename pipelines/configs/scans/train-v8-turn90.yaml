@@ -15,7 +15,7 @@ model:
   dgcnn_channels: [64, 64, 128]
   dgcnn_graph: dynamic
   sinkhorn_iters: 50
-steps: 14000  # planned 12000; set to 10,000 at step 250, then 14,000 at step 2,500, as the speed became known
+steps: 10000  # planned 12000; set to 10,000 at step 250, 14,000 at step 2,500, 12,000 at step 2,750 and 10,000 at step 5,000, as the speed became known
 lr: 3.0e-4
 warmup_steps: 100
 seed: 8
