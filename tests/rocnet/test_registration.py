@@ -138,7 +138,12 @@ def test_every_result_says_how_well_the_clouds_fit():
         a, b, result.threshold, result.transform
     )
     assert abs(theirs.fitness - result.fitness) < 0.05  # the same measure, before thinning
-    wrong = register(src, tgt[:, [1, 2, 0]], load_pretrained())  # another shape, in effect
+    # Another shape: no rigid pose fits it. (A cyclic swap of the axes is only a 120-degree
+    # turn, which the shipped v8 registers.)
+    other = make_pair(
+        load_generated(2, seed=11)[0][1].points, "partial_noise", np.random.default_rng(11)
+    )
+    wrong = register(src, other.tgt * scale, load_pretrained())
     assert wrong.fitness < result.fitness - 0.2
     summary = result.to_dict()
     assert {"fitness", "inlier_rmse", "threshold", "match_inlier_ratio"} <= set(summary)
@@ -161,14 +166,18 @@ def test_success_means_a_pose_that_passes_the_quality_thresholds():
     picky = register(pair.src, pair.tgt, model, pose=PoseConfig(min_match_inliers=1.0))
     assert not picky.success and "min_match_inliers" in picky.reason
     assert strict.to_dict()["pose_found"] is True
-    wrong = register(pair.src, pair.tgt[:, [1, 2, 0]], model)  # another shape, in effect
+    other = make_pair(
+        load_generated(2, seed=11)[0][1].points, "partial_noise", np.random.default_rng(11)
+    )
+    wrong = register(pair.src, other.tgt, model)  # another shape: no rigid pose fits it
     assert not wrong.success
 
 
 def test_rotation_search_registers_a_scan_turned_beyond_the_training_range():
-    """The shipped model saw rotations of up to 45 degrees per axis. A pair turned by (150, -40,
-    70) degrees is registered with ``rotation_search``: src tried in the 24 orientations of a
-    cube, the pose of most inliers kept, and mapped back to the input frames."""
+    """The shipped model saw the pose (up to 45 degrees per axis) and a turn of up to 90 degrees.
+    A pair turned by (150, -40, 70) degrees more is registered with ``rotation_search``: src
+    tried in the 24 orientations of a cube, the pose of most inliers kept, and mapped back to
+    the input frames."""
     from scipy.spatial.transform import Rotation
 
     from datagen.pairs import ProtocolParams
