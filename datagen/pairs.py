@@ -37,7 +37,7 @@ from rocnet.geometry import (
     object_radius,
     random_pose,
     random_turn,
-    turn_about_centroid,
+    turn_cloud,
 )
 
 PROTOCOLS = (
@@ -136,9 +136,8 @@ def make_pair(
         raise ValueError(f"params.turn_deg must be in [0, 180] degrees, got {p.turn_deg}")
     pair = _protocol_pair(points, protocol, rng, p)
     if p.turn_deg > 0:
-        turn = turn_about_centroid(pair.tgt, random_turn(rng, p.turn_deg))
-        pair.tgt = apply_transform(pair.tgt, turn).astype(pair.tgt.dtype)
-        pair.transform = turn @ pair.transform
+        tgt, pair.transform = turn_cloud(pair.tgt, pair.transform, random_turn(rng, p.turn_deg))
+        pair.tgt = tgt.astype(pair.tgt.dtype)
         pair.meta["turn_deg"] = p.turn_deg
     return pair
 

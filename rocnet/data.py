@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from rocnet.geometry import apply_transform, random_turn, turn_about_centroid
+from rocnet.geometry import apply_transform, random_turn, turn_cloud
 from rocnet.matching import dense_assignment
 from rocnet.registration import normaliser
 
@@ -102,11 +102,10 @@ def turn_target(sample: dict, rotation: np.ndarray) -> dict:
     """The sample with its target turned by (3, 3) ``rotation`` about the target's centroid:
     points and normals turn, the pose follows, the matches stay (PCA normals and eq. (1)'s
     sign turn with the cloud)."""
-    turn = turn_about_centroid(sample["tgt"], rotation)
     out = dict(sample)
-    out["tgt"] = apply_transform(sample["tgt"], turn).astype(np.float32)
+    tgt, out["pose"] = turn_cloud(sample["tgt"], sample["pose"], rotation)
+    out["tgt"] = tgt.astype(np.float32)
     out["tgt_normals"] = (sample["tgt_normals"] @ rotation.T).astype(np.float32)
-    out["pose"] = turn @ sample["pose"]
     return out
 
 

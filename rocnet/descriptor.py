@@ -37,10 +37,14 @@ def flat_graph(idx: torch.Tensor) -> torch.Tensor:
     return (idx + torch.arange(b, device=idx.device)[:, None, None] * n).reshape(-1)
 
 
-def gather(values: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
-    """values: (B, N, C), graph idx (B, N, k) -> each point's neighbours' values (B, N, k, C)."""
+def gather(
+    values: torch.Tensor, idx: torch.Tensor, flat: torch.Tensor | None = None
+) -> torch.Tensor:
+    """values: (B, N, C), graph idx (B, N, k) -> each point's neighbours' values (B, N, k, C).
+    ``flat``: ``flat_graph(idx)`` where the caller already has it."""
     b, n, c = values.shape
-    return values.reshape(b * n, c).index_select(0, flat_graph(idx)).view(*idx.shape, c)
+    flat = flat_graph(idx) if flat is None else flat
+    return values.reshape(b * n, c).index_select(0, flat).view(*idx.shape, c)
 
 
 def edge_features(x: torch.Tensor, k: int, idx: torch.Tensor | None = None) -> torch.Tensor:
@@ -92,7 +96,7 @@ class EdgeConv(nn.Module):
         a = pts @ w[:, :d].T  # (B, N, C), the neighbour's part
         c = pts @ (w[:, d:] - w[:, :d]).T  # (B, N, C), the centre's part
         flat = flat_graph(idx)
-        nbrs = gather(a, idx)  # (B, N, k, C): a_j
+        nbrs = gather(a, idx, flat)  # (B, N, k, C): a_j
         lo, hi = torch.aminmax(nbrs, dim=2)  # (B, N, C)
         # GroupNorm statistics of the edges a_j + c_i over (channels of a group, N, k), in fp32.
         deg = torch.zeros(b * n, device=x.device, dtype=a.dtype)
@@ -125,7 +129,8 @@ def point_pair_features(
     between views; docs/method.md). The self edge (d = 0) gets cos(n, d) = 0."""
     with full_precision(points.device):
         points, normals = points.float(), normals.float()
-        nbr_x, nbr_n = gather(points, idx), gather(normals, idx)  # (B, N, k, 3)
+        flat = flat_graph(idx)
+        nbr_x, nbr_n = gather(points, idx, flat), gather(normals, idx, flat)  # (B, N, k, 3)
         d = nbr_x - points[:, :, None, :]
         length = d.norm(dim=-1)  # (B, N, k)
         unit = d / length.clamp_min(1e-8)[..., None]

@@ -70,10 +70,14 @@ def random_turn(rng: np.random.Generator, max_angle_deg: float) -> np.ndarray:
     return Rotation.from_rotvec(angle * axis).as_matrix()
 
 
-def turn_about_centroid(points: np.ndarray, rotation: np.ndarray) -> np.ndarray:
-    """(4, 4): ``rotation`` about the centroid of (N, 3) ``points``."""
+def turn_cloud(
+    points: np.ndarray, pose: np.ndarray, rotation: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 3) target ``points`` turned by (3, 3) ``rotation`` about their centroid, and the
+    (4, 4) ``pose`` (src -> target) that follows: (turned points, new pose)."""
     centre = points.mean(0)
-    return make_transform(rotation, centre - rotation @ centre)
+    turn = make_transform(rotation, centre - rotation @ centre)
+    return apply_transform(points, turn), turn @ pose
 
 
 def kabsch(src: np.ndarray, tgt: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
