@@ -79,6 +79,10 @@ class ProtocolParams:
     # so their relative rotation holds the view change as well as the pose. 0: none.
     turn_deg: float = 0.0
 
+    def __post_init__(self) -> None:
+        if not 0 <= self.turn_deg <= 180:
+            raise ValueError(f"params.turn_deg must be in [0, 180] degrees, got {self.turn_deg}")
+
 
 @dataclass
 class Pair:
@@ -132,13 +136,16 @@ def make_pair(
     p = params or ProtocolParams()
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown protocol {protocol!r}; known: {', '.join(PROTOCOLS)}")
-    if not 0 <= p.turn_deg <= 180:
-        raise ValueError(f"params.turn_deg must be in [0, 180] degrees, got {p.turn_deg}")
-    pair = _protocol_pair(points, protocol, rng, p)
-    if p.turn_deg > 0:
-        tgt, pair.transform = turn_cloud(pair.tgt, pair.transform, random_turn(rng, p.turn_deg))
+    return turn_pair(_protocol_pair(points, protocol, rng, p), rng, p.turn_deg)
+
+
+def turn_pair(pair: Pair, rng: np.random.Generator, turn_deg: float) -> Pair:
+    """The pair with its target turned about its centroid by U[0, turn_deg] degrees about a
+    random axis, and the transform turned with it (the matches stay); unchanged for 0."""
+    if turn_deg > 0:
+        tgt, pair.transform = turn_cloud(pair.tgt, pair.transform, random_turn(rng, turn_deg))
         pair.tgt = tgt.astype(pair.tgt.dtype)
-        pair.meta["turn_deg"] = p.turn_deg
+        pair.meta["turn_deg"] = turn_deg
     return pair
 
 

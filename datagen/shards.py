@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import webdataset as wds
 
-from datagen.pairs import Pair, ProtocolParams, make_pair, make_real_pair
+from datagen.pairs import Pair, ProtocolParams, make_pair, make_real_pair, turn_pair
 from datagen.sources import SourceShape
 from rocnet.config import ModelConfig
 from rocnet.data import encode_sample
@@ -103,7 +103,8 @@ def shard_samples(
 
 
 def real_pair(shapes: list[SourceShape], index: int, rng, params: ProtocolParams) -> Pair:
-    """Scan ``index`` against the next scan of the source (cyclically), with their poses."""
+    """Scan ``index`` against the next scan of the source (cyclically), with their poses; the
+    target turned further by up to ``params.turn_deg``, as in ``make_pair``."""
     a = shapes[index]
     others = [s for s in shapes[index + 1 :] + shapes[:index] if s.pose is not None]
     if a.pose is None or not others:
@@ -120,7 +121,7 @@ def real_pair(shapes: list[SourceShape], index: int, rng, params: ProtocolParams
         max_translation=params.max_translation,
     )
     pair.meta["partner"] = b.name
-    return pair
+    return turn_pair(pair, rng, params.turn_deg)
 
 
 def sha256_file(path: Path) -> str:

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from datagen.pairs import make_real_pair
+from datagen.pairs import ProtocolParams, make_real_pair
+from datagen.shards import real_pair
 from datagen.sources import (
     load_bunny,
     load_folder,
@@ -111,3 +112,20 @@ def test_bunny_scans_agree_after_alignment():
     assert (
         np.linalg.norm(moved - pair.tgt[pair.corr[:, 1]], axis=1).max() <= pair.meta["match_radius"]
     )
+
+
+@needs_shared
+def test_real_scan_pairs_turn_further_with_turn_deg_and_keep_their_matches():
+    scans, _ = load_bunny(SHARED / "bunny")
+    shapes = [s for s in scans if s.name in ("bun000", "bun045")]
+    plain = real_pair(shapes, 0, np.random.default_rng(3), ProtocolParams(num_points=1024))
+    turned = real_pair(
+        shapes, 0, np.random.default_rng(3), ProtocolParams(num_points=1024, turn_deg=90.0)
+    )
+    np.testing.assert_array_equal(plain.src, turned.src)  # the same pair, then turned
+    np.testing.assert_array_equal(plain.corr, turned.corr)
+    assert turned.meta["turn_deg"] == 90.0
+    moved = apply_transform(turned.src[turned.corr[:, 0]], turned.transform)
+    gap = np.linalg.norm(moved - turned.tgt[turned.corr[:, 1]], axis=1)
+    assert gap.max() <= turned.meta["match_radius"] * (1 + 1e-6)
+    assert not np.allclose(plain.transform, turned.transform, atol=1e-3)
