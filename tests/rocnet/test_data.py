@@ -7,30 +7,28 @@ import numpy as np
 import pytest
 
 from datagen.pairs import ProtocolParams, make_pair
-from datagen.shapes import make_shape
-from datagen.shards import write_shard
-from rocnet.data import encode_sample, reader
+from datagen.shards import pair_sample, write_shard
+from datagen.sources import load_generated
+from rocnet.config import ModelConfig
+from rocnet.data import reader
 from rocnet.geometry import apply_transform, rotation_angle_deg
-from rocnet.normals import estimate_normals
 
 
 @pytest.fixture(scope="module")
 def shard(tmp_path_factory):
     folder = tmp_path_factory.mktemp("shards")
-    points = make_shape(4, 0).points
+    shape = load_generated(1, seed=4)[0][0]
     params = ProtocolParams(num_points=256, partial_points=192)
-    samples = []
-    for i in range(6):
-        pair = make_pair(points, "partial_noise", np.random.default_rng(i), params)
-        arrays = {
-            "src.npy": pair.src,
-            "tgt.npy": pair.tgt,
-            "src_normals.npy": estimate_normals(pair.src),
-            "tgt_normals.npy": estimate_normals(pair.tgt),
-            "corr.npy": pair.corr,
-            "pose.npy": pair.transform,
-        }
-        samples.append(encode_sample(f"pair{i:03d}", arrays, pair.meta))
+    samples = [
+        pair_sample(
+            make_pair(shape.points, "partial_noise", np.random.default_rng(i), params),
+            shape,
+            ModelConfig(),
+            f"pair{i:03d}",
+            i,
+        )
+        for i in range(6)
+    ]
     write_shard(str(folder), "shard-000000.tar", samples)
     return [str(folder / "shard-000000.tar")]
 
