@@ -13,7 +13,7 @@ model:
   dgcnn_channels: [64, 64, 128]
   dgcnn_graph: dynamic
   sinkhorn_iters: 50
-steps: 9000
+steps: 10000
 lr: 2.0e-4
 warmup_steps: 100
 seed: 9
