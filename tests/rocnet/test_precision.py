@@ -21,7 +21,11 @@ needs_bf16 = pytest.mark.skipif(not cpu_has_bf16(), reason="this CPU has no nati
 def test_the_policy_resolves_names_and_refuses_unknown_ones():
     assert not use_bf16("fp32", "cpu")
     assert not use_bf16("auto", "cpu")  # measured: no faster on CPUs (docs/benchmarks.md)
-    assert use_bf16("bf16", "cpu") == cpu_has_bf16() or not cpu_has_bf16()
+    if cpu_has_bf16():
+        assert use_bf16("bf16", "cpu")
+    else:  # machines differ: bf16 asked where the CPU lacks it is refused, by name
+        with pytest.raises(ValueError, match="bf16 asked, but cpu has no native bf16"):
+            use_bf16("bf16", "cpu")
     with pytest.raises(ValueError, match="precision: 'half' is not one of"):
         use_bf16("half", "cpu")
     with pytest.raises(ValueError, match="precision"):
