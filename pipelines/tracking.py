@@ -16,34 +16,16 @@ from pathlib import Path
 import mlflow
 from mlflow.entities import Metric
 
+from rocnet.registry import sqlite_file, use_experiment
+
 BATCH = 900  # metrics per log_batch call (MLflow's limit is 1,000)
 
 
 def tracking_uri(configured: str) -> str:
     uri = os.environ.get("MLFLOW_TRACKING_URI", configured)
     if uri.startswith("sqlite:///"):
-        _sqlite_file(uri).parent.mkdir(parents=True, exist_ok=True)
+        sqlite_file(uri).parent.mkdir(parents=True, exist_ok=True)
     return uri
-
-
-def _sqlite_file(uri: str) -> Path:
-    return Path(uri[len("sqlite:///") :]).resolve()
-
-
-def use_experiment(name: str, uri: str) -> None:
-    """Point MLflow at ``uri`` and at experiment ``name``, creating it (with its artifacts beside
-    a sqlite store). An unreachable server is a ValueError naming it."""
-    mlflow.set_tracking_uri(uri)
-    sqlite = uri.startswith("sqlite:///")
-    artifacts = (_sqlite_file(uri).parent / "mlartifacts").as_uri() if sqlite else None
-    try:
-        if mlflow.get_experiment_by_name(name) is None:
-            mlflow.create_experiment(name, artifact_location=artifacts)
-        mlflow.set_experiment(name)
-    except Exception as e:  # noqa: BLE001 - any failure here means "cannot track"
-        raise ValueError(
-            f"MLflow tracking server {uri!r} is unreachable ({type(e).__name__})"
-        ) from None
 
 
 def flatten(d: dict, prefix: str = "") -> dict:

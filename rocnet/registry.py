@@ -29,6 +29,31 @@ DEFAULT_TRACKING_URI = "sqlite:///runs/mlruns.db"
 PIP_REQUIREMENTS = ("torch", "numpy", "scipy", "open3d", "mlflow", "pyyaml")
 
 
+def sqlite_file(uri: str) -> Path:
+    """The database file of a ``sqlite:///`` tracking URI (relative paths from the working
+    directory, as sqlite itself reads them)."""
+    return Path(uri[len("sqlite:///") :]).resolve()
+
+
+def use_experiment(name: str, uri: str) -> None:
+    """Point MLflow at ``uri`` and at experiment ``name``, creating it. With a sqlite store its
+    artifacts go beside the database (``mlartifacts/``): MLflow's own default is ``./mlruns`` in
+    whatever directory the command ran from. An unreachable server is a ValueError naming it."""
+    import mlflow
+
+    mlflow.set_tracking_uri(uri)
+    sqlite = uri.startswith("sqlite:///")
+    artifacts = (sqlite_file(uri).parent / "mlartifacts").as_uri() if sqlite else None
+    try:
+        if mlflow.get_experiment_by_name(name) is None:
+            mlflow.create_experiment(name, artifact_location=artifacts)
+        mlflow.set_experiment(name)
+    except Exception as e:  # noqa: BLE001 - any failure here means "cannot track"
+        raise ValueError(
+            f"MLflow tracking server {uri!r} is unreachable ({type(e).__name__})"
+        ) from None
+
+
 def signature():
     """Column-based, so that MLflow accepts float32 and float64 arrays and nested lists for
     ``src`` and ``tgt`` (an (N, 3) cloud each; float32 is upcast, integers are refused), one
@@ -218,7 +243,7 @@ def import_pretrained(name: str = "rocnet-pretrained", alias: str = "pretrained"
 
     path = pretrained_path()
     payload = load_checkpoint(path)
-    mlflow.set_experiment("rocnet-pretrained")
+    use_experiment("rocnet-pretrained", mlflow.get_tracking_uri())
     with mlflow.start_run(run_name="import-pretrained"):
         mlflow.set_tags(
             {

@@ -66,7 +66,10 @@ def test_import_pretrained_gives_a_version_that_evaluate_loads(tmp_path):
     from datagen.sources import SourceConfig
     from pipelines.evaluate import EvalConfig, evaluate
 
-    uri = f"sqlite:///{tmp_path / 'mlruns.db'}"
+    store, work = tmp_path / "store", tmp_path / "work"
+    store.mkdir()
+    work.mkdir()
+    uri = f"sqlite:///{store / 'mlruns.db'}"
     env = {**os.environ, "MLFLOW_TRACKING_URI": uri}
     out = subprocess.run(
         [sys.executable, "-m", "pipelines.cli", "models", "import-pretrained"],
@@ -74,10 +77,13 @@ def test_import_pretrained_gives_a_version_that_evaluate_loads(tmp_path):
         text=True,
         timeout=300,
         env=env,
-        cwd=tmp_path,
+        cwd=work,
     )
     assert out.returncode == 0, out.stderr
     assert "rocnet-pretrained v1 @pretrained" in out.stdout
+    # The model's files go beside the store, not into the directory the command ran from.
+    assert list(work.iterdir()) == []
+    assert list((store / "mlartifacts").rglob("requirements.txt"))
     mlflow.set_tracking_uri(uri)
     cfg = EvalConfig(
         model="models:/rocnet-pretrained@pretrained",
