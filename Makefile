@@ -46,8 +46,10 @@ $(STAMP): pyproject.toml constraints.txt
 demo: setup
 	$(BIN)/rocnet demo
 
+# One pytest worker per core (pytest-xdist); a test file's tests stay on one worker, so its
+# module fixtures (a trained model, a built wheel, a registry) are made once.
 test: setup lint
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto --dist loadfile
 
 lint: setup
 	$(BIN)/ruff check .
