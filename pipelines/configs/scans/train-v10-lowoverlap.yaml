@@ -1,5 +1,5 @@
 # Candidate v10 (issue 14): v9 (the shipped weights) trained on with the low-overlap share of the
-# training pairs raised from 25% to about 45%, because v9 regressed on the suite's low-overlap
+# training pairs raised from 25% to about 43%, because v9 regressed on the suite's low-overlap
 # protocol (0.43 -> 0.29 without ICP). Added: the low-overlap independent protocol alone at the
 # suite's 1,024 points per cloud on new generated shapes and on the subset's train split
 # (datagen-lowoverlap-1024.yaml, datagen-modelnet-lowoverlap-1024.yaml). The same view-change turn
