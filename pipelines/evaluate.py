@@ -142,7 +142,7 @@ def report_header(cfg: EvalConfig, model_ref, champion, rows, manifest, promoted
         f"- data: `{cfg.data}` ({len({r['pair'] for r in rows})} pairs), "
         f"dataset hash `{(manifest or {}).get('config_hash', '')}`",
         f"- methods: {', '.join(cfg.methods)}; K_c = {cfg.pose.top_k}, RANSAC "
-        f"{cfg.pose.ransac_iters} iterations; failures count as the identity transform",
+        f"{ransac_words(cfg.pose)}; failures count as the identity transform",
     ]
     skipped = (manifest or {}).get("skipped_pairs") or []
     if skipped:
@@ -194,6 +194,15 @@ def log_run(cfg, uri, model_ref, table, out: Path, paths, data_hash, promoted, w
 
 def metric_name(key: str) -> str:
     return "".join(c if c.isalnum() or c in "_-./ " else "_" for c in key)
+
+
+def ransac_words(pose: PoseConfig) -> str:
+    if pose.ransac_max_iters in (None, pose.ransac_iters):
+        return f"{pose.ransac_iters} iterations"
+    return (
+        f"rounds of {pose.ransac_iters} iterations up to {pose.ransac_max_iters} "
+        f"(confidence {pose.ransac_confidence})"
+    )
 
 
 def summary_table(table: dict) -> str:

@@ -72,7 +72,12 @@ class PoseConfig:
     """Hard assignment, RANSAC and the optional ICP (paper, section "Pose Estimation")."""
 
     top_k: int = 256  # paper: K_c = 256 best-scored mutual matches enter RANSAC
-    ransac_iters: int = 500  # paper: at most 500 iterations
+    ransac_iters: int = 500  # paper: at most 500 iterations (a round of hypotheses, here) ...
+    # ... and more rounds, up to this many hypotheses in all, while the best inlier share so far
+    # leaves an all-inlier sample less likely than ransac_confidence (rocnet.ransac). None: one
+    # round, the paper's RANSAC.
+    ransac_max_iters: int | None = None
+    ransac_confidence: float = 0.999
     inlier_threshold: float = 0.05  # metres on unit-sphere objects; the noise is clipped at 0.05
     refine: tuple[float, ...] = (0.6, 0.4)  # final refits at these fractions of the threshold
     estimator: str = "ransac"  # "ransac", or "svd" on all matches (paper's Table 7 ablation)
@@ -108,6 +113,11 @@ class PoseConfig:
         _check(self.top_k >= 3, "top_k must be >= 3")
         _check(all(0 < f <= 1 for f in self.refine), "refine: fractions in (0, 1]")
         _check(self.ransac_iters >= 1, "ransac_iters must be >= 1")
+        _check(
+            self.ransac_max_iters is None or self.ransac_max_iters >= self.ransac_iters,
+            "ransac_max_iters must be None or >= ransac_iters",
+        )
+        _check(0 < self.ransac_confidence < 1, "ransac_confidence must be in (0, 1)")
         _check(self.inlier_threshold > 0, "inlier_threshold must be > 0")
         _check(self.estimator in ("ransac", "svd"), "estimator: ransac or svd")
         _check(self.num_points >= 16, "num_points must be >= 16")

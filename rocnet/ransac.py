@@ -42,6 +42,17 @@ def svd_pose(src: np.ndarray, tgt: np.ndarray, weights: np.ndarray | None = None
     return PoseEstimate(kabsch(src, tgt, weights), np.ones(k, dtype=bool), success=True)
 
 
+def required_iterations(inlier_ratio: float, confidence: float, sample: int = 3) -> float:
+    """Hypotheses needed to draw one all-inlier sample with probability ``confidence`` when a
+    share ``inlier_ratio`` of the matches are inliers (the usual RANSAC stopping bound)."""
+    p = inlier_ratio**sample
+    if p <= 0:
+        return float("inf")
+    if p >= 1:
+        return 0.0
+    return float(np.log1p(-confidence) / np.log1p(-p))
+
+
 def ransac_pose(
     src: np.ndarray,
     tgt: np.ndarray,
@@ -49,41 +60,58 @@ def ransac_pose(
     threshold: float = 0.05,
     seed: int = 0,
     refine: tuple[float, ...] = (),
+    max_iters: int | None = None,
+    confidence: float = 0.999,
 ) -> PoseEstimate:
-    """RANSAC over 3-point Kabsch hypotheses, all drawn and scored at once, then a refit.
+    """RANSAC over 3-point Kabsch hypotheses, drawn and scored in rounds of ``iters``, then a
+    refit.
 
     src, tgt: (K, 3) matched points. Deterministic for a given seed. The best hypothesis has the
-    most inliers (residual below ``threshold``), ties broken by the lower truncated residual sum;
-    the result is Kabsch refit on its inliers, repeated while the inlier set grows (at most 3x),
-    then refit on the inliers of each tighter threshold in ``refine`` (fractions of it).
+    most inliers (residual below ``threshold``), ties broken by the lower truncated residual sum.
+    One round is the paper's RANSAC (``max_iters`` None or ``iters``). With ``max_iters`` above
+    it, rounds go on until the best inlier share w found so far makes ``confidence`` likely that
+    an all-inlier sample was drawn (log(1 - confidence) / log(1 - w^3) hypotheses), or until
+    ``max_iters``: pairs whose K_c matches are mostly right stop after one round, low-overlap
+    pairs with few right matches draw more. The result is Kabsch refit on the best hypothesis'
+    inliers, repeated while the inlier set grows (at most 3x), then refit on the inliers of each
+    tighter threshold in ``refine`` (fractions of it).
     """
     k = len(src)
     if k < 3:
         return _failed(k, f"too few non-degenerate matches for a pose ({k})")
     rng = np.random.default_rng(seed)
-    # Three distinct indices per hypothesis: i, i + a, i + a + b (mod K), a, b >= 1, a + b < K.
-    first = rng.integers(0, k, size=iters)
-    a = rng.integers(1, k - 1, size=iters) if k > 3 else np.ones(iters, dtype=np.int64)
-    b = 1 + (rng.integers(0, k - 1 - a) if k > 3 else np.zeros(iters, dtype=np.int64))
-    idx = np.stack([first, first + a, first + a + b], axis=1) % k  # (I, 3)
-    hypotheses, valid = kabsch_triplets(src[idx], tgt[idx])  # (I, 4, 4), (I,)
-    if not valid.any():
-        return _failed(k, f"too few non-degenerate matches for a pose (all {k} collinear)")
-    # Scoring is the hot loop: float32, squared distances.
-    h32 = hypotheses[:, :3].astype(np.float32)  # (I, 3, 4)
+    budget = max(iters, max_iters or iters)
     src_h = np.vstack([src.T, np.ones((1, k))]).astype(np.float32)  # (4, K) homogeneous
-    moved = (h32.reshape(-1, 4) @ src_h).reshape(iters, 3, k)
-    moved -= tgt.T.astype(np.float32)[None]  # residual vectors (I, 3, K)
-    sq = np.einsum("ijk,ijk->ik", moved, moved)  # (I, K)
-    inlier = sq < threshold**2
-    count = np.where(valid, np.count_nonzero(inlier, axis=1), -1)
-    tied = np.flatnonzero(count == count.max())
-    cost = np.minimum(sq[tied], threshold**2).sum(1)  # MSAC-style tie break among the best
-    best = tied[np.argmin(cost)]
-    mask = inlier[best]
+    tgt32 = tgt.T.astype(np.float32)[None]  # (1, 3, K)
+    best_key, drawn = (-1, 0.0), 0
+    while drawn < budget:
+        n = min(iters, budget - drawn)
+        # Three distinct indices per hypothesis: i, i + a, i + a + b (mod K), a, b >= 1, a + b < K.
+        first = rng.integers(0, k, size=n)
+        a = rng.integers(1, k - 1, size=n) if k > 3 else np.ones(n, dtype=np.int64)
+        b = 1 + (rng.integers(0, k - 1 - a) if k > 3 else np.zeros(n, dtype=np.int64))
+        idx = np.stack([first, first + a, first + a + b], axis=1) % k  # (n, 3)
+        hypotheses, valid = kabsch_triplets(src[idx], tgt[idx])  # (n, 4, 4), (n,)
+        drawn += n
+        if valid.any():
+            # Scoring is the hot loop: float32, squared distances.
+            h32 = hypotheses[:, :3].astype(np.float32)  # (n, 3, 4)
+            moved = (h32.reshape(-1, 4) @ src_h).reshape(n, 3, k) - tgt32  # residuals (n, 3, K)
+            sq = np.einsum("ijk,ijk->ik", moved, moved)  # (n, K)
+            inlier = sq < threshold**2
+            count = np.where(valid, np.count_nonzero(inlier, axis=1), -1)
+            tied = np.flatnonzero(count == count.max())
+            cost = np.minimum(sq[tied], threshold**2).sum(1)  # MSAC-style tie break
+            i = tied[np.argmin(cost)]
+            key = (int(count[i]), -float(cost.min()))
+            if key > best_key:
+                best_key, transform, mask = key, hypotheses[i], inlier[i]
+        if best_key[0] >= 0 and drawn >= required_iterations(best_key[0] / k, confidence):
+            break
+    if best_key[0] < 0:
+        return _failed(k, f"too few non-degenerate matches for a pose (all {k} collinear)")
     if mask.sum() < 3:
         return _failed(k, f"no hypothesis has 3 inliers under {threshold}")
-    transform = hypotheses[best]
     for _ in range(3):
         refit = kabsch(src[mask], tgt[mask])
         new_mask = np.linalg.norm(apply_transform(src, refit) - tgt, axis=-1) < threshold
@@ -108,4 +136,13 @@ def ransac_pose(
 
 def ransac_with(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig) -> PoseEstimate:
     """``ransac_pose`` with the iterations, threshold, seed and refits of a PoseConfig."""
-    return ransac_pose(src, tgt, pose.ransac_iters, pose.inlier_threshold, pose.seed, pose.refine)
+    return ransac_pose(
+        src,
+        tgt,
+        pose.ransac_iters,
+        pose.inlier_threshold,
+        pose.seed,
+        pose.refine,
+        max_iters=pose.ransac_max_iters,
+        confidence=pose.ransac_confidence,
+    )

@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from rocnet.geometry import apply_transform, random_pose
-from rocnet.ransac import ransac_pose, svd_pose
+from rocnet.config import PoseConfig
+from rocnet.ransac import ransac_pose, required_iterations, svd_pose
 
 
 def correspondences(seed=0, k=256, outliers=0.5, noise=0.0):
@@ -55,3 +56,41 @@ def test_collinear_matches_fail_cleanly():
 def test_exactly_three_matches():
     src, tgt, pose, _ = correspondences(k=3, outliers=0)
     np.testing.assert_allclose(ransac_pose(src, tgt).transform, pose, atol=1e-9)
+
+
+def recovered(est, pose):
+    return est.success and np.abs(est.transform - pose).max() < 1e-3
+
+
+def test_more_rounds_recover_poses_from_few_right_matches_that_one_round_misses():
+    # 8% right matches, as in low-overlap pairs: one round of 500 hypotheses draws an all-inlier
+    # triple about 23% of the time, up to 10,000 hypotheses about 99% of the time.
+    one = more = 0
+    for seed in range(20):
+        src, tgt, pose, _ = correspondences(seed=seed, outliers=0.92)
+        one += recovered(ransac_pose(src, tgt, iters=500, seed=seed), pose)
+        more += recovered(ransac_pose(src, tgt, iters=500, seed=seed, max_iters=10_000), pose)
+    assert more >= 18 and one <= 10, (one, more)
+
+
+def test_mostly_right_matches_stop_after_the_first_round():
+    # Half right: the first 500 hypotheses already make an all-inlier draw near certain, so the
+    # pose is the one-round pose, bit for bit, and costs no more.
+    src, tgt, pose, _ = correspondences(seed=3, outliers=0.5)
+    one = ransac_pose(src, tgt, seed=3)
+    more = ransac_pose(src, tgt, seed=3, max_iters=10_000)
+    np.testing.assert_array_equal(one.transform, more.transform)
+    np.testing.assert_allclose(more.transform, pose, atol=1e-4)
+
+
+def test_required_iterations_is_the_usual_bound():
+    assert required_iterations(0.5, 0.999) == pytest.approx(np.log(0.001) / np.log(1 - 0.125))
+    assert required_iterations(0.0, 0.999) == float("inf")
+    assert required_iterations(1.0, 0.999) == 0
+
+
+def test_a_budget_below_one_round_is_refused():
+    with pytest.raises(ValueError, match="ransac_max_iters"):
+        PoseConfig(ransac_iters=500, ransac_max_iters=100)
+    with pytest.raises(ValueError, match="ransac_confidence"):
+        PoseConfig(ransac_confidence=1.0)
