@@ -1,8 +1,11 @@
 """RANSAC per pair: rocnet's vectorised RANSAC against Open3D's
 ``registration_ransac_based_on_correspondence`` with the same budget (256 matches, 50% outliers,
-500 iterations, threshold 0.05), both on one thread, side by side on the same inputs.
+500 iterations, threshold 0.05), both on one thread, side by side on the same inputs. Then
+rocnet's one round (the paper's 500 hypotheses) against rounds up to ``--max-iters``
+(``PoseConfig.ransac_max_iters``) at 50, 80 and 90% wrong matches: the time, and the share of
+pairs whose pose comes back within 1 degree.
 
-    python benchmarks/ransac.py [--pairs 50]
+    python benchmarks/ransac.py [--pairs 50] [--max-iters 5000]
 """
 
 from __future__ import annotations
@@ -60,6 +63,7 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=50)
     ap.add_argument("--iters", type=int, default=500)
     ap.add_argument("--threshold", type=float, default=0.05)
+    ap.add_argument("--max-iters", type=int, default=5000)
     args = ap.parse_args()
     o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
     times = {"rocnet": [], "open3d": []}
@@ -91,6 +95,33 @@ def main() -> None:
     print(
         f"\nOpen3D / rocnet median time: {ratio:.1f}x ({args.pairs} pairs, 256 matches, "
         f"50% outliers, {args.iters} iterations)"
+    )
+    rounds(args)
+
+
+def rounds(args: argparse.Namespace) -> None:
+    """One round against rounds up to --max-iters, on the same inputs, by share of outliers."""
+    rows = []
+    for outliers in (0.5, 0.8, 0.9):
+        for budget in (None, args.max_iters):
+            times, right = [], 0
+            for seed in range(args.pairs):
+                src, tgt, pose = inputs(seed, outliers=outliers)
+                t = time.perf_counter()
+                est = ransac_pose(src, tgt, args.iters, args.threshold, seed, max_iters=budget)
+                times.append(time.perf_counter() - t)
+                right += rotation_angle_deg(pose[:3, :3].T @ est.transform[:3, :3]) < 1.0
+            rows.append(
+                [
+                    f"{outliers:.0%}",
+                    f"one round of {args.iters}" if budget is None else f"rounds up to {budget}",
+                    f"{statistics.median(times) * 1000:.2f}",
+                    f"{right / args.pairs:.2f}",
+                ]
+            )
+    print()
+    print_table(
+        ["wrong matches", "rocnet RANSAC", "median time per pair (ms)", "within 1 deg"], rows
     )
 
 

@@ -75,8 +75,9 @@ class PoseConfig:
     ransac_iters: int = 500  # paper: at most 500 iterations (a round of hypotheses, here) ...
     # ... and more rounds, up to this many hypotheses in all, while the best inlier share so far
     # leaves an all-inlier sample less likely than ransac_confidence (rocnet.ransac). None: one
-    # round, the paper's RANSAC.
-    ransac_max_iters: int | None = None
+    # round, the paper's RANSAC. 5,000: 8 more of 256 low-overlap validation pairs registered,
+    # no loss elsewhere, no slower per pair (docs/method.md, "RANSAC rounds").
+    ransac_max_iters: int | None = 5000
     ransac_confidence: float = 0.999
     inlier_threshold: float = 0.05  # metres on unit-sphere objects; the noise is clipped at 0.05
     refine: tuple[float, ...] = (0.6, 0.4)  # final refits at these fractions of the threshold

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from rocnet.geometry import apply_transform, random_pose
 from rocnet.config import PoseConfig
+from rocnet.geometry import apply_transform, random_pose
 from rocnet.ransac import ransac_pose, required_iterations, svd_pose
 
 
