@@ -29,7 +29,7 @@ from rocnet.evaluation import EvalPair, aggregate, evaluate_pair, recall_by_rota
 from rocnet.geometry import apply_transform, make_transform
 from rocnet.io import write_points
 from rocnet.model import save_checkpoint
-from rocnet.registry import log_and_register, resolve
+from rocnet.registry import log_and_register, resolve, use_experiment
 from rocnet.report import rotation_table
 from tests.helpers import TINY
 
@@ -49,7 +49,7 @@ def registry(tmp_path_factory, overfit):
     old = os.environ.get("MLFLOW_TRACKING_URI")
     os.environ["MLFLOW_TRACKING_URI"] = uri
     mlflow.set_tracking_uri(uri)
-    mlflow.set_experiment("t")
+    use_experiment("t", uri)  # artifacts beside the store, not ./mlruns in the working directory
     for name, model, alias in (
         ("random", RoCNet(TINY), "champion"),
         ("overfit", overfit.model, "candidate"),
