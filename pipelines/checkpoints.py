@@ -69,29 +69,38 @@ FIRST_LAYER = "descriptor.convs.0."  # what ``dgcnn_input`` changes
 def init_weights(model: RoCNet, path: str, device: torch.device) -> None:
     """Load a checkpoint's weights into ``model`` (fine-tuning). The weights must fit this
     run's model; settings that hold no weights (the DGCNN graph, Sinkhorn's iterations) may
-    differ, and the differences are printed. A different ``dgcnn_input`` changes only the first
-    DGCNN layer: that layer starts afresh and every other weight is loaded."""
+    differ, and the differences are printed. Two changes of shape are allowed:
+
+    - a different ``dgcnn_input`` changes only the first DGCNN layer: that layer starts afresh
+      and every other weight is loaded;
+    - more attention ``layers`` than the checkpoint's: its L layers are loaded into the first L,
+      and each new one is appended as an identity (``AttentionLayer.start_as_identity``), so
+      the deeper model starts from the checkpoint's function."""
     payload = load_checkpoint(path, map_location=device)
     theirs = config_to_dict(from_dict(ModelConfig, payload["model_config"], where=path))
     ours = config_to_dict(model.config)
     weights = payload["model"]
-    fresh = FIRST_LAYER if theirs["dgcnn_input"] != ours["dgcnn_input"] else ""
-    if fresh:
-        weights = {k: v for k, v in weights.items() if not k.startswith(fresh)}
+    fresh = [FIRST_LAYER] if theirs["dgcnn_input"] != ours["dgcnn_input"] else []
+    weights = {k: v for k, v in weights.items() if not k.startswith(tuple(fresh))}
+    grown = list(range(theirs["layers"], ours["layers"]))  # empty unless ours is deeper
+    new = tuple(fresh + [f"layers.{i}." for i in grown])
     try:
-        missing, unexpected = model.load_state_dict(weights, strict=not fresh)
+        missing, unexpected = model.load_state_dict(weights, strict=not new)
     except RuntimeError as e:
         raise ValueError(
             f"init_from {path}: its weights do not fit this run's model ({str(e).splitlines()[0]})"
         ) from None
-    misfit = [k for k in missing if not k.startswith(fresh)] + list(unexpected)
+    misfit = [k for k in missing if not k.startswith(new)] + list(unexpected)
     if misfit:
         raise ValueError(f"init_from {path}: its weights do not fit this run's model ({misfit})")
+    for i in grown:
+        model.layers[i].start_as_identity()
     changed = {k: (theirs[k], ours[k]) for k in ours if theirs[k] != ours[k]}
     print(
         f"[init_from] {path}"
         + (f"; changed: {changed}" if changed else "")
-        + (f"; starts afresh: {fresh}*" if fresh else ""),
+        + (f"; starts afresh: {fresh[0]}*" if fresh else "")
+        + (f"; new identity layers: {grown}" if grown else ""),
         file=sys.stderr,
     )
 

@@ -28,6 +28,15 @@ class AttentionLayer(nn.Module):
         self.self_update = Propagation(dim)
         self.cross_update = Propagation(dim)
 
+    @torch.no_grad()
+    def start_as_identity(self) -> None:
+        """Zero the last linear map of both updates: the layer then returns x and y unchanged,
+        so a model deepened by such layers computes what it did before (function-preserving
+        growth), and training moves them from there (gradients reach the zeroed weights)."""
+        for update in (self.self_update, self.cross_update):
+            nn.init.zeros_(update.mlp[-1].weight)
+            nn.init.zeros_(update.mlp[-1].bias)
+
     def forward(self, x: torch.Tensor, y: torch.Tensor, geo_x: dict, geo_y: dict):
         """x: (B, N, D), y: (B, M, D); geo_*: the keyword arguments of the self-attention."""
         x = self.self_update(x, self.self_attn(x, **geo_x))
