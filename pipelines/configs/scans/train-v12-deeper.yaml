@@ -12,7 +12,7 @@ model:
   dgcnn_channels: [64, 64, 128]
   dgcnn_graph: dynamic
   sinkhorn_iters: 50
-steps: 4200
+steps: 3900
 lr: 1.0e-4
 warmup_steps: 100
 seed: 12
