@@ -20,6 +20,7 @@ from rocnet.model import RoCNet
 
 COLUMNS = (
     ("val_recall_5deg_0.05", "recall (5 deg, 0.05r)"),
+    ("val_kc_inlier_ratio", "K_c inliers"),
     ("val_rot_err_median", "median R error (deg)"),
     ("val_loss", "gap loss"),
 )

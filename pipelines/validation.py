@@ -10,8 +10,9 @@ import torch
 from rocnet import precision
 from rocnet.config import PoseConfig
 from rocnet.data import reader
+from rocnet.evaluation import INLIER_RATIO
 from rocnet.matching import gap_loss, mutual_max
-from rocnet.metrics import matching_metrics, registration_metrics
+from rocnet.metrics import match_inliers, matching_metrics, registration_metrics
 from rocnet.model import RoCNet
 from rocnet.ransac import ransac_with
 from rocnet.registration import select_matches
@@ -24,11 +25,12 @@ def inputs(batch: dict, device: torch.device) -> dict[str, torch.Tensor]:
 @torch.no_grad()
 def validate(model: RoCNet, urls: list[str], pairs: int, mode: str, device) -> dict[str, float]:
     """On the first ``pairs`` pairs of ``urls``: the gap loss, Table 5's matching metrics, and
-    the registration metrics of mutual max + top K_c + RANSAC (``register``'s defaults).
+    the registration metrics of mutual max + top K_c + RANSAC (``register``'s defaults), and
+    the median share of the K_c matches that are right (``kc_inlier_ratio``, as the evaluator's).
     ``mode`` is the precision policy (rocnet.precision)."""
     pose = PoseConfig()
     model.eval()
-    preds, truths, losses, estimates, poses = [], [], [], [], []
+    preds, truths, losses, estimates, poses, kc = [], [], [], [], [], []
     for batch in itertools.islice(reader(urls, batch_size=1, normalize=True), pairs):
         with precision.autocast(mode, device):
             out = model(**inputs(batch, device))
@@ -42,6 +44,8 @@ def validate(model: RoCNet, urls: list[str], pairs: int, mode: str, device) -> d
         src, tgt = batch["src"][0].numpy(), batch["tgt"][0].numpy()
         estimates.append(ransac_with(src[rows], tgt[cols], pose).transform)  # identity: counted
         poses.append(batch["pose"][0].numpy())
+        right = match_inliers(src, tgt, poses[-1], np.stack([rows, cols], 1), INLIER_RATIO)
+        kc.append(float(right.mean()) if len(right) else 0.0)
     model.train()
     if not preds:
         return {}
@@ -50,5 +54,5 @@ def validate(model: RoCNet, urls: list[str], pairs: int, mode: str, device) -> d
     return (
         {f"val_{k}": v for k, v in m.items()}
         | {f"val_{k}": v for k, v in r.items()}
-        | {"val_loss": float(np.mean(losses))}
+        | {"val_loss": float(np.mean(losses)), "val_kc_inlier_ratio": float(np.median(kc))}
     )

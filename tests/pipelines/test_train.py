@@ -124,9 +124,14 @@ def test_two_ranks_train_track_and_register(data):
     assert len(losses) == 24
     assert np.mean(losses[-6:]) < 0.8 * np.mean(losses[:6]), losses
     assert c.get_metric_history(run.info.run_id, "val_precision")
-    assert {"lr", "samples_per_s", "val_f1", "val_rmse_r", "val_recall_5deg_0.05"} <= set(
-        run.data.metrics
-    )
+    assert {
+        "lr",
+        "samples_per_s",
+        "val_f1",
+        "val_rmse_r",
+        "val_recall_5deg_0.05",
+        "val_kc_inlier_ratio",
+    } <= set(run.data.metrics)
     artifacts = {a.path for a in c.list_artifacts(run.info.run_id)}
     assert {"config.yaml", "checkpoints"} <= artifacts
     # Checkpoints are plain containers: weights_only loading works.
