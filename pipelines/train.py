@@ -66,7 +66,9 @@ class TrainConfig:
     experiment: str = "rocnet"
     model_name: str = "rocnet"
     register: bool = True
-    init_from: str | None = None  # fine-tune: start from this checkpoint's weights (same model)
+    # Fine-tune: start from this checkpoint's weights; the same model, or one with another
+    # dgcnn_input or more attention layers (pipelines.checkpoints.init_weights).
+    init_from: str | None = None
     precision: str = "auto"  # fp32 | bf16 | auto (rocnet.precision)
     # Augmentation: each training target turned by up to this many degrees about a random axis
     # (rocnet.data.RandomTurns), as two real scans differ by their view change. 0: none.
