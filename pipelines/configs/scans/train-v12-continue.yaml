@@ -2,7 +2,9 @@
 # thread each, the same shards, seed and schedule): the control: v11 trained on, the same 3 attention layers.
 # The question: is the small model's size what holds the low-overlap K_c inliers at 0.17 from
 # v4 to v11, while more data and steps moved them little? New pairs: datagen-v12-mix-1024.yaml.
-train_shards: runs/scans/shards/generated-768,runs/scans/shards/modelnet-768,runs/scans/shards/lowoverlap-1024,runs/scans/shards/modelnet-lowoverlap-1024,runs/scans/shards/v11-mix-1024,runs/scans/shards/v12-mix-1024
+# Session 13 ran it again after the machine was lost mid-run: 4,000 and 2,900 steps (about 72
+# minutes each at the measured 0.93 and 0.68 steps/s), on the two 1,024-point mixes only.
+train_shards: runs/scans/shards/v11-mix-1024,runs/scans/shards/v12-mix-1024
 val_shards: runs/scans/shards/val-generated-turn90,runs/scans/shards/val-modelnet-turn90,runs/scans/shards/val-lowoverlap
 init_from: rocnet/weights/rocnet-small.pt
 turn_deg: 90
@@ -12,7 +14,7 @@ model:
   dgcnn_channels: [64, 64, 128]
   dgcnn_graph: dynamic
   sinkhorn_iters: 50
-steps: 6000
+steps: 4000
 lr: 1.0e-4
 warmup_steps: 100
 seed: 12
