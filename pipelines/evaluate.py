@@ -198,11 +198,18 @@ def metric_name(key: str) -> str:
 
 def ransac_words(pose: PoseConfig) -> str:
     if pose.ransac_max_iters in (None, pose.ransac_iters):
-        return f"{pose.ransac_iters} iterations"
-    return (
-        f"rounds of {pose.ransac_iters} iterations up to {pose.ransac_max_iters} "
-        f"(confidence {pose.ransac_confidence})"
-    )
+        words = f"{pose.ransac_iters} iterations"
+    else:
+        words = (
+            f"rounds of {pose.ransac_iters} iterations up to {pose.ransac_max_iters} "
+            f"(confidence {pose.ransac_confidence})"
+        )
+    if pose.candidate_iters:
+        words += (
+            f", then the refit on {pose.candidates} candidates per point (up to "
+            f"{pose.candidate_iters} rounds at {pose.candidate_threshold:g})"
+        )
+    return words
 
 
 def summary_table(table: dict) -> str:

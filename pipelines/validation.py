@@ -14,8 +14,7 @@ from rocnet.evaluation import INLIER_RATIO
 from rocnet.matching import gap_loss, mutual_max
 from rocnet.metrics import match_inliers, matching_metrics, registration_metrics
 from rocnet.model import RoCNet
-from rocnet.ransac import ransac_with
-from rocnet.registration import select_matches
+from rocnet.registration import pose_from_assignment
 
 
 def inputs(batch: dict, device: torch.device) -> dict[str, torch.Tensor]:
@@ -25,7 +24,7 @@ def inputs(batch: dict, device: torch.device) -> dict[str, torch.Tensor]:
 @torch.no_grad()
 def validate(model: RoCNet, urls: list[str], pairs: int, mode: str, device) -> dict[str, float]:
     """On the first ``pairs`` pairs of ``urls``: the gap loss, Table 5's matching metrics, and
-    the registration metrics of mutual max + top K_c + RANSAC (``register``'s defaults), and
+    the registration metrics of ``register``'s pose estimation (``pose_from_assignment``), and
     the median share of the K_c matches that are right (``kc_inlier_ratio``, as the evaluator's).
     ``mode`` is the precision policy (rocnet.precision)."""
     pose = PoseConfig()
@@ -40,9 +39,9 @@ def validate(model: RoCNet, urls: list[str], pairs: int, mode: str, device) -> d
         gt[gt == batch["gt"].shape[-1] - 1] = -1
         preds.append(match)
         truths.append(gt)
-        rows, cols, _ = select_matches(out["log_assignment"], pose.top_k)
         src, tgt = batch["src"][0].numpy(), batch["tgt"][0].numpy()
-        estimates.append(ransac_with(src[rows], tgt[cols], pose).transform)  # identity: counted
+        rows, cols, _, est = pose_from_assignment(out["log_assignment"], src, tgt, pose)
+        estimates.append(est.transform)  # a failure's identity is counted
         poses.append(batch["pose"][0].numpy())
         right = match_inliers(src, tgt, poses[-1], np.stack([rows, cols], 1), INLIER_RATIO)
         kc.append(float(right.mean()) if len(right) else 0.0)

@@ -1,6 +1,9 @@
 """The classical registration methods users would otherwise pick, through Open3D: ICP, FPFH
 features with RANSAC (optionally refined by ICP) and with Fast Global Registration.
 
+FPFH + RANSAC gets the refit that RoCNet's RANSAC pose gets (``PoseConfig.candidate_iters``),
+on each point's nearest FPFH features in the other cloud: one refinement for every method.
+
 The feature-based methods see the clouds as ``register`` does: centred, and scaled by one factor
 that puts src into the unit sphere (``rocnet.registration.normaliser``), so one set of radii fits
 any input unit; the transform is mapped back to the input frames. Plain ICP is only scaled, not
@@ -18,9 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import open3d as o3d
+from scipy.spatial import cKDTree
 
 from rocnet.config import PoseConfig
 from rocnet.geometry import apply_transform, compose, similarity
+from rocnet.ransac import refine_on_candidates
 from rocnet.registration import icp_refine, normaliser
 
 BASELINES = ("icp", "fpfh_ransac", "fpfh_ransac_icp", "fpfh_fgr")
@@ -78,8 +83,12 @@ def _featured(src: np.ndarray, tgt: np.ndarray, p: BaselineParams):
     return a, b, fpfh(a, 5 * p.voxel), fpfh(b, 5 * p.voxel)
 
 
-def fpfh_ransac(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:
-    """FPFH + mutual-filtered feature matching + Open3D RANSAC. -> (4, 4)."""
+def fpfh_ransac(
+    src: np.ndarray, tgt: np.ndarray, p: BaselineParams, pose: PoseConfig | None = None
+) -> np.ndarray:
+    """FPFH + mutual-filtered feature matching + Open3D RANSAC, then the refit on each point's
+    ``pose.candidates`` nearest features when ``pose.candidate_iters`` (None: no refit).
+    -> (4, 4)."""
     reg = o3d.pipelines.registration
     a, b, fa, fb = _featured(src, tgt, p)
     dist = 1.5 * p.voxel
@@ -98,7 +107,20 @@ def fpfh_ransac(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarr
         ],
         reg.RANSACConvergenceCriteria(p.ransac_iters, p.ransac_confidence),
     )
-    return np.asarray(result.transformation)
+    t = np.asarray(result.transformation)
+    if pose is None or not pose.candidate_iters or np.array_equal(t, np.eye(4)):
+        return t
+    k = min(pose.candidates, len(tgt))
+    _, near = cKDTree(np.asarray(fb.data).T).query(np.asarray(fa.data).T, k=k)
+    return refine_on_candidates(
+        src,
+        tgt,
+        near.reshape(len(src), k),
+        t,
+        pose.candidate_threshold,
+        pose.candidate_iters,
+        pose.refine,
+    )
 
 
 def fpfh_fgr(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:
@@ -117,8 +139,8 @@ def classical_register(
     params: BaselineParams | None = None,
     pose: PoseConfig | None = None,
 ) -> BaselineResult:
-    """Register src (N, 3) onto tgt (M, 3) with one of BASELINES. ``pose`` holds the ICP
-    refinement settings that ``fpfh_ransac_icp`` shares with RoCNet + ICP."""
+    """Register src (N, 3) onto tgt (M, 3) with one of BASELINES. ``pose`` holds the refit and
+    ICP settings that the FPFH + RANSAC methods share with RoCNet."""
     if method not in BASELINES:
         raise ValueError(f"unknown baseline {method!r}; known: {', '.join(BASELINES)}")
     p, pose = params or BaselineParams(), pose or PoseConfig()
@@ -134,7 +156,7 @@ def classical_register(
     elif method == "fpfh_fgr":
         t = fpfh_fgr(xs, xt, p)
     else:
-        t = fpfh_ransac(xs, xt, p)
+        t = fpfh_ransac(xs, xt, p, pose)
         if method == "fpfh_ransac_icp":
             t = icp_refine(xs, xt, t, pose)
     if not np.all(np.isfinite(t)):

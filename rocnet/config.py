@@ -81,6 +81,14 @@ class PoseConfig:
     ransac_confidence: float = 0.999
     inlier_threshold: float = 0.05  # metres on unit-sphere objects; the noise is clipped at 0.05
     refine: tuple[float, ...] = (0.6, 0.4)  # final refits at these fractions of the threshold
+    # Beyond the paper: then refit the RANSAC pose on every point's ``candidates`` most likely
+    # partners (the assignment's best tgt rows; FPFH's nearest features for the FPFH baselines),
+    # up to ``candidate_iters`` rounds at ``candidate_threshold``, then at the ``refine``
+    # fractions of it (rocnet.ransac.refine_on_candidates). 0 rounds: the paper's pose.
+    # Measured in docs/method.md, "Refit on candidates".
+    candidates: int = 4
+    candidate_iters: int = 10
+    candidate_threshold: float = 0.08
     estimator: str = "ransac"  # "ransac", or "svd" on all matches (paper's Table 7 ablation)
     icp: bool = False  # point-to-plane ICP refinement with Open3D (beyond the paper)
     icp_threshold: float = 0.05  # the correspondence distance (unit sphere) ...
@@ -114,6 +122,9 @@ class PoseConfig:
         _check(self.top_k >= 3, "top_k must be >= 3")
         _check(all(0 < f <= 1 for f in self.refine), "refine: fractions in (0, 1]")
         _check(self.ransac_iters >= 1, "ransac_iters must be >= 1")
+        _check(self.candidates >= 1, "candidates must be >= 1")
+        _check(self.candidate_iters >= 0, "candidate_iters must be >= 0")
+        _check(self.candidate_threshold > 0, "candidate_threshold must be > 0")
         _check(
             self.ransac_max_iters is None or self.ransac_max_iters >= self.ransac_iters,
             "ransac_max_iters must be None or >= ransac_iters",

@@ -1,6 +1,7 @@
 """Pose estimation from matches (paper, section "Pose Estimation"): RANSAC on the K_c best
 matches with vectorised 3-point Kabsch hypotheses and a refit on the inliers, and the plain SVD
-on all matches that the paper's Table 7 compares against.
+on all matches that the paper's Table 7 compares against; beyond the paper, a refit of the
+RANSAC pose on each point's few most likely partners (``refine_on_candidates``).
 """
 
 from __future__ import annotations
@@ -132,6 +133,58 @@ def ransac_pose(
             break
         transform = kabsch(src[tight], tgt[tight])
     return PoseEstimate(transform, mask, success=True)
+
+
+def refine_on_candidates(
+    src: np.ndarray,
+    tgt: np.ndarray,
+    candidates: np.ndarray,
+    transform: np.ndarray,
+    threshold: float,
+    iters: int,
+    fractions: tuple[float, ...] = (),
+    min_pairs: int = 8,
+) -> np.ndarray:
+    """Refit a pose on the candidates of every src point, not just the K_c matches (beyond the
+    paper).
+
+    src (N, 3), tgt (M, 3); candidates (N, C): the C most likely tgt rows of each src row (the
+    network's assignment, or a descriptor's nearest neighbours); transform (4, 4) src -> tgt.
+    Each of ``iters`` rounds pairs every src point with whichever of its candidates lies nearest
+    under the current pose, keeps the pairs closer than ``threshold`` and refits Kabsch on them;
+    the rounds stop early once the pairs no longer change. Then one refit at each tighter
+    threshold of ``fractions`` (fractions of ``threshold``). A refit that would rest on fewer
+    than ``min_pairs`` pairs is not made. Like ICP, but a point may only pair with a partner its
+    descriptor chose, not with whatever lies nearest, and it needs no whole cloud. -> (4, 4)
+    """
+    if len(src) == 0 or candidates.size == 0:
+        return transform
+    partners = tgt[candidates]  # (N, C, 3)
+    rows = np.arange(len(src))
+
+    def nearest(transform: np.ndarray, limit: float) -> np.ndarray:
+        """(N,) the nearest candidate's column of each src row under ``transform``, -1 where
+        it is farther than ``limit``."""
+        dist = np.linalg.norm(apply_transform(src, transform)[:, None] - partners, axis=-1)
+        best = dist.argmin(1)
+        return np.where(dist[rows, best] < limit, best, -1)
+
+    def refit(pick: np.ndarray) -> np.ndarray:
+        near = pick >= 0
+        return kabsch(src[near], partners[rows[near], pick[near]])
+
+    last = None
+    for _ in range(iters):
+        pick = nearest(transform, threshold)
+        if (pick >= 0).sum() < min_pairs or (last is not None and np.array_equal(pick, last)):
+            break
+        transform, last = refit(pick), pick
+    for fraction in fractions:
+        pick = nearest(transform, fraction * threshold)
+        if (pick >= 0).sum() < min_pairs:
+            break
+        transform = refit(pick)
+    return transform
 
 
 def ransac_with(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig) -> PoseEstimate:

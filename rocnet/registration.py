@@ -1,7 +1,7 @@
 """``register``: two point clouds in, a rigid transform out, with everything in between.
 
 voxel grid -> subsample -> normalise -> PCA normals -> RoCNet -> mutual max -> top K_c
--> RANSAC (or SVD) -> optional ICP -> back to the input frames.
+-> RANSAC (or SVD) -> refit on candidates -> optional ICP -> back to the input frames.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from rocnet.model import RoCNet
 from rocnet.normals import estimate_normals
 from rocnet.precision import autocast, resolve_device
 from rocnet.pretrained import load_pretrained
-from rocnet.ransac import ransac_with, svd_pose
+from rocnet.ransac import PoseEstimate, ransac_with, refine_on_candidates, svd_pose
 
 
 @dataclass
@@ -206,6 +206,37 @@ def select_matches(
     return rows, cols, score[rows]
 
 
+def candidates_of(log_assignment: torch.Tensor, c: int) -> np.ndarray:
+    """(N, C) the C most likely tgt rows of each src row of one (1, N+1, M+1) assignment, best
+    first, dustbins left out."""
+    real = log_assignment[0, :-1, :-1]
+    return real.topk(min(c, real.shape[1]), dim=1).indices.cpu().numpy()
+
+
+def pose_from_assignment(
+    log_assignment: torch.Tensor, src: np.ndarray, tgt: np.ndarray, pose: PoseConfig
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, PoseEstimate]:
+    """Section "Pose Estimation" on one (1, N+1, M+1) assignment of src (N, 3) to tgt (M, 3):
+    the K_c best matches (``select_matches``), RANSAC on them (or the SVD of all of them), and
+    the RANSAC pose refit on every point's candidates (``PoseConfig.candidate_iters``; the
+    estimate keeps RANSAC's inliers). -> src rows, tgt rows, probabilities, estimate"""
+    rows, cols, scores = select_matches(log_assignment, pose.top_k)
+    if pose.estimator == "svd":
+        return rows, cols, scores, svd_pose(src[rows], tgt[cols])
+    est = ransac_with(src[rows], tgt[cols], pose)
+    if est.success and pose.candidate_iters:
+        est.transform = refine_on_candidates(
+            src,
+            tgt,
+            candidates_of(log_assignment, pose.candidates),
+            est.transform,
+            pose.candidate_threshold,
+            pose.candidate_iters,
+            pose.refine,
+        )
+    return rows, cols, scores, est
+
+
 def whole_clouds(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig):
     """Both whole clouds (normalised frame) thinned by the voxel grid of ``voxel_ratio``, as
     Open3D point clouds: what ICP and the quality measures work on. -> (src, tgt)"""
@@ -297,13 +328,9 @@ def match_and_pose(model: RoCNet, prep: Prepared, q: np.ndarray, pose: PoseConfi
     inputs["src_normals"] = inputs["src_normals"] @ torch.as_tensor(q.T).to(like)
     with torch.inference_mode(), autocast(pose.precision, like.device):
         out = model(**inputs)
-        rows, cols, scores = select_matches(out["log_assignment"], pose.top_k)
     timings["network"] += time.perf_counter() - t
     t = time.perf_counter()
-    if pose.estimator == "ransac":
-        est = ransac_with(xs[rows], prep.tgt[cols], pose)
-    else:
-        est = svd_pose(xs[rows], prep.tgt[cols])
+    rows, cols, scores, est = pose_from_assignment(out["log_assignment"], xs, prep.tgt, pose)
     timings["pose"] += time.perf_counter() - t
     return rows, cols, scores, est
 

@@ -171,6 +171,7 @@ def test_two_ray_workers_evaluate_a_registered_model(registry):
     assert "| method | RMSE(R) | MAE(R) | RMSE(t) | MAE(t) |" in report
     assert "## clean" in report and "## partial_noise" in report
     assert "## Recall (5deg, 0.05r) by the true rotation" in report
+    assert "then the refit on 4 candidates per point" in report  # the pose it was scored with
     with open(out / "pairs.csv") as f:
         lines = list(csv.DictReader(f))
     assert len(lines) == 24 and all(0 <= float(r["true_rot_deg"]) <= 180 for r in lines)

@@ -11,6 +11,8 @@ import pytest
 from datagen.pairs import make_pair
 from datagen.sources import load_generated
 from rocnet import register
+from rocnet.baselines import classical_register
+from rocnet.config import PoseConfig
 from rocnet.io import write_points
 from rocnet.metrics import pair_errors
 from rocnet.pretrained import load_pretrained, pretrained_path
@@ -32,6 +34,31 @@ def test_the_shipped_weights_register_held_back_pairs_as_the_card_claims():
     rot, trans = np.array(rot), np.array(trans)
     assert np.median(rot) < 2.0, rot
     assert np.mean((rot < 5) & (trans < 0.05)) >= 0.75, rot
+
+
+def test_the_refit_on_candidates_makes_the_poses_of_rocnet_and_fpfh_more_accurate():
+    """Held-back partial + noise pairs (seed 5): the default pose (RANSAC, then the refit on
+    each point's candidates) against the paper's RANSAC pose (``candidate_iters=0``), for the
+    shipped model and for FPFH + RANSAC, which gets the same refit on its nearest features."""
+    shapes, _ = load_generated(6, seed=5)
+    rng = np.random.default_rng(1)
+    pairs = [make_pair(shape.points, "partial_noise", rng) for shape in shapes]
+    model = load_pretrained()
+    methods = {
+        "rocnet": lambda pair, pose: register(pair.src, pair.tgt, model, pose=pose),
+        "fpfh_ransac": lambda pair, pose: classical_register(
+            pair.src, pair.tgt, "fpfh_ransac", pose=pose
+        ),
+    }
+    for name, run in methods.items():
+        median = {}
+        for pose in (PoseConfig(candidate_iters=0), PoseConfig()):
+            rot = [
+                pair_errors(run(pair, pose).transform[None], pair.transform[None])[0][0]
+                for pair in pairs
+            ]
+            median[pose.candidate_iters] = float(np.median(rot))
+        assert median[PoseConfig().candidate_iters] < 0.8 * median[0], (name, median)
 
 
 def test_register_without_a_model_in_a_fresh_process(tmp_path):

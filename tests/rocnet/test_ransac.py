@@ -1,9 +1,11 @@
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from rocnet.config import PoseConfig
 from rocnet.geometry import apply_transform, random_pose
-from rocnet.ransac import ransac_pose, required_iterations, svd_pose
+from rocnet.metrics import pair_errors
+from rocnet.ransac import ransac_pose, refine_on_candidates, required_iterations, svd_pose
 
 
 def correspondences(seed=0, k=256, outliers=0.5, noise=0.0):
@@ -94,3 +96,46 @@ def test_a_budget_below_one_round_is_refused():
         PoseConfig(ransac_iters=500, ransac_max_iters=100)
     with pytest.raises(ValueError, match="ransac_confidence"):
         PoseConfig(ransac_confidence=1.0)
+
+
+def candidate_lists(seed=0, n=512, c=4, share=0.4):
+    """A cloud, its true pose, and 4 candidate partners per point: for a ``share`` of the
+    points the true one at a random place in the list, for the rest only wrong ones."""
+    rng = np.random.default_rng(seed)
+    pose = random_pose(rng)
+    src = rng.uniform(-1, 1, size=(n, 3))
+    tgt = apply_transform(src, pose) + rng.normal(scale=0.005, size=(n, 3))
+    cand = rng.integers(0, n, size=(n, c))
+    right = rng.random(n) < share
+    cand[right, rng.integers(0, c, size=right.sum())] = np.flatnonzero(right)
+    return src, tgt, cand, pose
+
+
+def rotated_by(pose, degrees, axis=(0.0, 0.0, 1.0)):
+    off = np.eye(4)
+    off[:3, :3] = Rotation.from_rotvec(np.radians(degrees) * np.asarray(axis)).as_matrix()
+    return pose @ off
+
+
+def test_the_refit_on_candidates_turns_a_rough_pose_into_an_accurate_one():
+    src, tgt, cand, pose = candidate_lists()
+    rough = rotated_by(pose, 6.0)  # a RANSAC pose 6 degrees off: outside recall at 5
+    refined = refine_on_candidates(src, tgt, cand, rough, 0.08, 10, (0.6, 0.4))
+    before, _ = pair_errors(rough[None], pose[None])
+    after, _ = pair_errors(refined[None], pose[None])
+    assert before[0] > 5.9 and after[0] < 0.5
+    # No rounds and no fractions: the pose comes back as it was.
+    np.testing.assert_array_equal(refine_on_candidates(src, tgt, cand, rough, 0.08, 0), rough)
+
+
+def test_the_refit_keeps_the_pose_when_too_few_candidates_are_near():
+    src, tgt, cand, pose = candidate_lists(share=0.4)
+    far = rotated_by(pose, 90.0, axis=(1.0, 0.0, 0.0))  # a wrong pose: almost nothing near
+    out = refine_on_candidates(src, tgt, cand, far, 0.08, 10, (0.6, 0.4), min_pairs=400)
+    np.testing.assert_array_equal(out, far)
+
+
+def test_bad_refit_settings_are_refused():
+    for field, value in (("candidates", 0), ("candidate_iters", -1), ("candidate_threshold", 0)):
+        with pytest.raises(ValueError, match=field):
+            PoseConfig(**{field: value})

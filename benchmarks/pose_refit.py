@@ -1,0 +1,93 @@
+"""Pose estimation variants on one model's assignments: the network runs once per validation
+pair, then each variant (PoseConfig overrides) estimates the pose from the same assignment
+(``rocnet.registration.pose_from_assignment``, as ``register`` does). Recall, rotation error and
+the median time of the pose stage per pair, one Markdown table, a row per set and variant.
+
+    python benchmarks/pose_refit.py --model rocnet/weights/rocnet-small.pt \\
+        --val scans=runs/scans/shards/val-large-scans --pairs 256 \\
+        --variant paper=candidate_iters=0 --variant refit=
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+from common import machine, print_table  # noqa: E402
+from validate_candidates import named  # noqa: E402
+
+from rocnet.config import PoseConfig, load_config  # noqa: E402
+from rocnet.data import reader, shard_urls  # noqa: E402
+from rocnet.metrics import pair_errors  # noqa: E402
+from rocnet.model import RoCNet  # noqa: E402
+from rocnet.registration import pose_from_assignment  # noqa: E402
+
+
+def variant(text: str) -> tuple[str, PoseConfig]:
+    """NAME=key=value,key=value (empty: the defaults) -> (NAME, PoseConfig)."""
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=key=value,..., got {text!r}")
+    items = [kv for kv in value.split(",") if kv.strip()]
+    try:
+        return name, load_config(PoseConfig, None, items)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"--variant {text!r}: {e}") from None
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--model", required=True, help="a checkpoint")
+    p.add_argument("--val", type=named, action="append", required=True, help="NAME=shards,...")
+    p.add_argument("--variant", type=variant, action="append", required=True, help="NAME=k=v,...")
+    p.add_argument("--pairs", type=int, default=256)
+    args = p.parse_args()
+    torch.set_num_threads(1)
+    model = RoCNet.from_checkpoint(args.model).eval()
+    rows = []
+    for set_name, shards in args.val:
+        urls = shard_urls(shards)[0]
+        errors = {name: [] for name, _ in args.variant}
+        times = {name: [] for name, _ in args.variant}
+        for batch in itertools.islice(reader(urls, batch_size=1, normalize=True), args.pairs):
+            with torch.inference_mode():
+                names = ("src", "tgt", "src_normals", "tgt_normals")
+                log_assignment = model(**{k: batch[k] for k in names})["log_assignment"]
+            src, tgt = batch["src"][0].numpy(), batch["tgt"][0].numpy()
+            truth = batch["pose"][0].numpy()[None]
+            for name, pose in args.variant:
+                t = time.perf_counter()
+                est = pose_from_assignment(log_assignment, src, tgt, pose)[3]
+                times[name].append(time.perf_counter() - t)
+                rot, trans = pair_errors(est.transform[None], truth)
+                errors[name].append((rot[0], trans[0]))
+        for name, _ in args.variant:
+            e = np.array(errors[name])
+            rows.append(
+                [
+                    set_name,
+                    name,
+                    f"{np.mean((e[:, 0] < 5) & (e[:, 1] < 0.05)):.3f}",
+                    f"{np.mean((e[:, 0] < 1) & (e[:, 1] < 0.01)):.3f}",
+                    f"{np.median(e[:, 0]):.2f}",
+                    f"{statistics.median(times[name]) * 1000:.1f}",
+                    len(e),
+                ]
+            )
+            print(" ".join(map(str, rows[-1])), flush=True)
+    print(f"\nMachine: {machine()}; model {args.model}\n")
+    header = ["set", "variant", "recall (5deg, 0.05r)", "recall (1deg, 0.01r)"]
+    header += ["median R (deg)", "pose (ms, median)", "pairs"]
+    print_table(header, rows)
+
+
+if __name__ == "__main__":
+    main()
