@@ -24,9 +24,10 @@ import torch  # noqa: E402
 from common import machine, print_table  # noqa: E402
 from validate_candidates import named  # noqa: E402
 
+from pipelines.validation import inputs  # noqa: E402
 from rocnet.config import PoseConfig, load_config  # noqa: E402
 from rocnet.data import reader, shard_urls  # noqa: E402
-from rocnet.metrics import pair_errors  # noqa: E402
+from rocnet.metrics import registration_metrics  # noqa: E402
 from rocnet.model import RoCNet  # noqa: E402
 from rocnet.registration import pose_from_assignment  # noqa: E402
 
@@ -55,31 +56,30 @@ def main() -> None:
     rows = []
     for set_name, shards in args.val:
         urls = shard_urls(shards)[0]
-        errors = {name: [] for name, _ in args.variant}
+        estimates = {name: [] for name, _ in args.variant}
         times = {name: [] for name, _ in args.variant}
+        truths = []
         for batch in itertools.islice(reader(urls, batch_size=1, normalize=True), args.pairs):
             with torch.inference_mode():
-                names = ("src", "tgt", "src_normals", "tgt_normals")
-                log_assignment = model(**{k: batch[k] for k in names})["log_assignment"]
+                log_assignment = model(**inputs(batch, torch.device("cpu")))["log_assignment"]
             src, tgt = batch["src"][0].numpy(), batch["tgt"][0].numpy()
-            truth = batch["pose"][0].numpy()[None]
+            truths.append(batch["pose"][0].numpy())
             for name, pose in args.variant:
                 t = time.perf_counter()
                 est = pose_from_assignment(log_assignment, src, tgt, pose)[3]
                 times[name].append(time.perf_counter() - t)
-                rot, trans = pair_errors(est.transform[None], truth)
-                errors[name].append((rot[0], trans[0]))
+                estimates[name].append(est.transform)
         for name, _ in args.variant:
-            e = np.array(errors[name])
+            m = registration_metrics(np.stack(estimates[name]), np.stack(truths))
             rows.append(
                 [
                     set_name,
                     name,
-                    f"{np.mean((e[:, 0] < 5) & (e[:, 1] < 0.05)):.3f}",
-                    f"{np.mean((e[:, 0] < 1) & (e[:, 1] < 0.01)):.3f}",
-                    f"{np.median(e[:, 0]):.2f}",
+                    f"{m['recall_5deg_0.05']:.3f}",
+                    f"{m['recall_1deg_0.01']:.3f}",
+                    f"{m['rot_err_median']:.2f}",
                     f"{statistics.median(times[name]) * 1000:.1f}",
-                    len(e),
+                    len(truths),
                 ]
             )
             print(" ".join(map(str, rows[-1])), flush=True)

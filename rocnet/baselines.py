@@ -25,7 +25,7 @@ from scipy.spatial import cKDTree
 
 from rocnet.config import PoseConfig
 from rocnet.geometry import apply_transform, compose, similarity
-from rocnet.ransac import refine_on_candidates
+from rocnet.ransac import refine_with
 from rocnet.registration import icp_refine, normaliser
 
 BASELINES = ("icp", "fpfh_ransac", "fpfh_ransac_icp", "fpfh_fgr")
@@ -112,15 +112,7 @@ def fpfh_ransac(
         return t
     k = min(pose.candidates, len(tgt))
     _, near = cKDTree(np.asarray(fb.data).T).query(np.asarray(fa.data).T, k=k)
-    return refine_on_candidates(
-        src,
-        tgt,
-        near.reshape(len(src), k),
-        t,
-        pose.candidate_threshold,
-        pose.candidate_iters,
-        pose.refine,
-    )
+    return refine_with(src, tgt, near.reshape(len(src), k), t, pose)
 
 
 def fpfh_fgr(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:

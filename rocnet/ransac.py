@@ -199,3 +199,22 @@ def ransac_with(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig) -> PoseEstim
         max_iters=pose.ransac_max_iters,
         confidence=pose.ransac_confidence,
     )
+
+
+def refine_with(
+    src: np.ndarray,
+    tgt: np.ndarray,
+    candidates: np.ndarray,
+    transform: np.ndarray,
+    pose: PoseConfig,
+) -> np.ndarray:
+    """``refine_on_candidates`` with the threshold, rounds and refits of a PoseConfig."""
+    return refine_on_candidates(
+        src,
+        tgt,
+        candidates,
+        transform,
+        pose.candidate_threshold,
+        pose.candidate_iters,
+        pose.refine,
+    )

@@ -25,7 +25,7 @@ from rocnet.model import RoCNet
 from rocnet.normals import estimate_normals
 from rocnet.precision import autocast, resolve_device
 from rocnet.pretrained import load_pretrained
-from rocnet.ransac import PoseEstimate, ransac_with, refine_on_candidates, svd_pose
+from rocnet.ransac import PoseEstimate, ransac_with, refine_with, svd_pose
 
 
 @dataclass
@@ -225,15 +225,8 @@ def pose_from_assignment(
         return rows, cols, scores, svd_pose(src[rows], tgt[cols])
     est = ransac_with(src[rows], tgt[cols], pose)
     if est.success and pose.candidate_iters:
-        est.transform = refine_on_candidates(
-            src,
-            tgt,
-            candidates_of(log_assignment, pose.candidates),
-            est.transform,
-            pose.candidate_threshold,
-            pose.candidate_iters,
-            pose.refine,
-        )
+        candidates = candidates_of(log_assignment, pose.candidates)
+        est.transform = refine_with(src, tgt, candidates, est.transform, pose)
     return rows, cols, scores, est
 
 
