@@ -87,9 +87,11 @@ class Cluster:
         return port
 
     def alive(self) -> int:
-        script = "import ray; ray.init(); print(sum(n['Alive'] for n in ray.nodes()))"
-        out = self.python(script)
-        return int(out.stdout.strip().splitlines()[-1])
+        script = "import ray; ray.init(); print('ALIVE', sum(n['Alive'] for n in ray.nodes()))"
+        out = self.python(script)  # Ray may log to stdout too (e.g. "lagging heartbeats")
+        counts = [ln.split()[1] for ln in out.stdout.splitlines() if ln.startswith("ALIVE ")]
+        assert counts, f"no node count in the driver's output: {out.stdout[-1000:]!r}"
+        return int(counts[-1])
 
     def wait_for_nodes(self, n: int, timeout: float = 60) -> None:
         deadline = time.time() + timeout
