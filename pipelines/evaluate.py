@@ -209,6 +209,11 @@ def ransac_words(pose: PoseConfig) -> str:
             f", then the refit on {pose.candidates} candidates per point (up to "
             f"{pose.candidate_iters} rounds at {pose.candidate_threshold:g})"
         )
+    if pose.passes > 1:
+        words += (
+            f"; RoCNet in up to {pose.passes} network passes, each after the first on src "
+            "moved by the pose so far, kept while its RANSAC inliers do not fall"
+        )
     return words
 
 

@@ -117,6 +117,12 @@ class PoseConfig:
     # most RANSAC inliers: for scans whose relative rotation may be beyond the model's training
     # range (45 degrees per axis). 24 times the network and RANSAC time (docs/method.md).
     rotation_search: bool = False
+    # Beyond the paper: network passes. After a pass finds a pose, the network runs again on src
+    # moved by it, where the two clouds nearly overlap; a pass replaces the pose when its RANSAC
+    # has at least as many inliers among its own K_c matches, and the passes stop when it has
+    # fewer. 1 is the paper's single pass (and what ``estimator="svd"`` always gets). Each pass
+    # costs the network and pose time again. Measured in docs/method.md, "Network passes".
+    passes: int = 3
 
     def __post_init__(self) -> None:
         _check(self.top_k >= 3, "top_k must be >= 3")
@@ -125,6 +131,7 @@ class PoseConfig:
         _check(self.candidates >= 1, "candidates must be >= 1")
         _check(self.candidate_iters >= 0, "candidate_iters must be >= 0")
         _check(self.candidate_threshold > 0, "candidate_threshold must be > 0")
+        _check(self.passes >= 1, "passes must be >= 1")
         _check(
             self.ransac_max_iters is None or self.ransac_max_iters >= self.ransac_iters,
             "ransac_max_iters must be None or >= ransac_iters",

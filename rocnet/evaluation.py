@@ -8,7 +8,8 @@ A failed registration (too few matches, degenerate input, no consensus) is a row
 ``success=False``, its reason, and the identity transform: it enters the error metrics as the
 identity, it is never dropped. ``success`` there means that a pose was found; the model's rows
 also carry its quality (``fitness``, ``inlier_rmse``, ``match_inlier_ratio``) and ``reliable``,
-``register()``'s own verdict under PoseConfig's ``min_fitness`` and ``min_match_inliers``.
+``register()``'s own verdict under PoseConfig's ``min_fitness`` and ``min_match_inliers``,
+and the ``network_pass`` whose pose it kept.
 """
 
 from __future__ import annotations
@@ -134,6 +135,7 @@ def run_method(
         "inlier_rmse": r.inlier_rmse,
         "match_inlier_ratio": r.match_inlier_ratio,
         "reliable": r.success,
+        "network_pass": r.network_pass,
     }
     matches = np.stack([r.src_indices, r.tgt_indices], 1)
     return r.transform, r.pose_found, r.reason, matches, quality

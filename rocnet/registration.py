@@ -47,6 +47,7 @@ class RegistrationResult:
     inlier_rmse: float = 0.0  # RMS distance of those pairs, in the input's units
     threshold: float = 0.0  # that threshold in the input's units
     pose_found: bool = False  # RANSAC found a pose (``success`` also judges its quality)
+    network_pass: int = 1  # the network pass whose matches and pose these are (PoseConfig.passes)
 
     @property
     def match_inlier_ratio(self) -> float:
@@ -78,6 +79,7 @@ class RegistrationResult:
             "inlier_rmse": self.inlier_rmse,
             "threshold": self.threshold,
             "match_inlier_ratio": round(self.match_inlier_ratio, 6),
+            "network_pass": self.network_pass,
         }
 
 
@@ -310,22 +312,50 @@ def trial_rotations(search: bool) -> np.ndarray:
     return np.concatenate([cube[first : first + 1], np.delete(cube, first, axis=0)])
 
 
-def match_and_pose(model: RoCNet, prep: Prepared, q: np.ndarray, pose: PoseConfig, timings):
-    """The network on (q src, tgt), its K_c best matches and a pose for them (q src -> tgt);
-    adds to ``timings``' "network" and "pose". -> src rows, tgt rows, probabilities, estimate"""
+def match_and_pose(
+    model: RoCNet, prep: Prepared, start: np.ndarray, pose: PoseConfig, timings
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, PoseEstimate, np.ndarray]:
+    """The network on (src moved by ``start`` (4, 4), tgt), its K_c best matches and a pose for
+    them; adds to ``timings``' "network" and "pose". -> src rows, tgt rows, probabilities,
+    estimate (moved src -> tgt), start"""
     t = time.perf_counter()
     like = next(model.parameters())
-    xs = prep.src @ q.T
+    xs = apply_transform(prep.src, start)
     inputs = prep.tensors(like=like)
     inputs["src"] = torch.as_tensor(xs, dtype=like.dtype, device=like.device)[None]
-    inputs["src_normals"] = inputs["src_normals"] @ torch.as_tensor(q.T).to(like)
+    inputs["src_normals"] = inputs["src_normals"] @ torch.as_tensor(start[:3, :3].T).to(like)
     with torch.inference_mode(), autocast(pose.precision, like.device):
         out = model(**inputs)
     timings["network"] += time.perf_counter() - t
     t = time.perf_counter()
     rows, cols, scores, est = pose_from_assignment(out["log_assignment"], xs, prep.tgt, pose)
     timings["pose"] += time.perf_counter() - t
-    return rows, cols, scores, est
+    return rows, cols, scores, est, start
+
+
+def passes(model: RoCNet, prep: Prepared, pose: PoseConfig, timings):
+    """The network passes of ``register`` (normalised frames): with ``rotation_search``, src in
+    each trial orientation q and the pose of most inliers (the first on a tie: the identity);
+    then, up to ``pose.passes - 1`` times, the network again on src moved by the pose so far,
+    kept while its RANSAC has at least as many inliers (RANSAC only: the SVD ablation gets
+    the paper's one pass). -> (``match_and_pose``'s tuple, the
+    number of the pass kept, 1 for the first); the pose found is
+    ``compose(estimate.transform, start)``."""
+
+    def inliers(r):
+        return r[3].success, r[3].inliers.sum()
+
+    trials = (make_transform(q, np.zeros(3)) for q in trial_rotations(pose.rotation_search))
+    best = max((match_and_pose(model, prep, q, pose, timings) for q in trials), key=inliers)
+    kept = 1
+    for n in range(2, (pose.passes if pose.estimator == "ransac" else 1) + 1):
+        if not best[3].success:
+            break
+        again = match_and_pose(model, prep, compose(best[3].transform, best[4]), pose, timings)
+        if inliers(again) < inliers(best):
+            break
+        best, kept = again, n
+    return best, kept
 
 
 def register(
@@ -382,15 +412,10 @@ def register(
     timings["prepare"] = time.perf_counter() - t0
 
     # 2. The network, then mutual max and the K_c best matches; 3. a pose from them
-    # (normalised frames). With ``rotation_search``, for src in each trial orientation q, the
-    # pose of most inliers: T' = T_q q.
+    # (normalised frames), over the trial orientations and network passes: T' = T_pass start.
     timings["network"] = timings["pose"] = 0.0
-    trials = [
-        (*match_and_pose(model, prep, q, pose, timings), q)
-        for q in trial_rotations(pose.rotation_search)
-    ]  # the first of the most inliers (the identity's on a tie)
-    rows, cols, scores, est, q = max(trials, key=lambda r: (r[3].success, r[3].inliers.sum()))
-    transform, fitness, rmse = compose(est.transform, make_transform(q, np.zeros(3))), 0.0, 0.0
+    (rows, cols, scores, est, start), kept = passes(model, prep, pose, timings)
+    transform, fitness, rmse = compose(est.transform, start), 0.0, 0.0
     if est.success:  # ICP and the quality measures: the whole clouds (normalised), thinned once
         t = time.perf_counter()
         clouds = whole_clouds(
@@ -422,6 +447,7 @@ def register(
         fitness=fitness,
         inlier_rmse=rmse / prep.scale,
         threshold=pose.inlier_threshold / prep.scale,
+        network_pass=kept,
     )
     if result.pose_found:  # a pose: is it reliable?
         result.reason = judge(result.fitness, result.match_inlier_ratio, pose)

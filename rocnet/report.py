@@ -57,6 +57,7 @@ CSV_FIELDS = (
     "inlier_rmse",
     "match_inlier_ratio",
     "reliable",
+    "network_pass",
     "node_id",
 )
 

@@ -172,9 +172,11 @@ def test_two_ray_workers_evaluate_a_registered_model(registry):
     assert "## clean" in report and "## partial_noise" in report
     assert "## Recall (5deg, 0.05r) by the true rotation" in report
     assert "then the refit on 4 candidates per point" in report  # the pose it was scored with
+    assert "RoCNet in up to 3 network passes" in report
     with open(out / "pairs.csv") as f:
         lines = list(csv.DictReader(f))
     assert len(lines) == 24 and all(0 <= float(r["true_rot_deg"]) <= 180 for r in lines)
+    assert {r["network_pass"] for r in lines if r["method"] == "rocnet"} <= {"1", "2", "3"}
     pngs = sorted((out / "figures").glob("*.png"))
     assert any(p.name.startswith("cdf_") for p in pngs)
     assert any(p.name.startswith("matches_") for p in pngs)

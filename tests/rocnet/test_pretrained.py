@@ -61,6 +61,30 @@ def test_the_refit_on_candidates_makes_the_poses_of_rocnet_and_fpfh_more_accurat
         assert median[PoseConfig().candidate_iters] < 0.8 * median[0], (name, median)
 
 
+def test_further_network_passes_register_more_low_overlap_pairs():
+    """Held-back low-overlap pairs with independent samples (seed 5): the default network
+    passes (each after the first on src moved by the pose so far) against the paper's one. A
+    pass is kept only when its RANSAC has at least as many inliers, so no pair ends with fewer;
+    the recall (5 deg, 0.05) and the median rotation error improve."""
+    shapes, _ = load_generated(10, seed=5)
+    rng = np.random.default_rng(4)
+    pairs = [make_pair(shape.points, "low_overlap_independent", rng) for shape in shapes]
+    model = load_pretrained()
+    default = PoseConfig().passes
+    truth = np.stack([pair.transform for pair in pairs])
+    recall, median, inliers = {}, {}, {}
+    for n in (1, default):
+        results = [register(pair.src, pair.tgt, model, passes=n) for pair in pairs]
+        rot, trans = pair_errors(np.stack([r.transform for r in results]), truth)
+        recall[n], median[n] = np.mean((rot < 5) & (trans < 0.05)), np.median(rot)
+        inliers[n] = np.array([r.inlier_count for r in results])
+        kept = [r.network_pass for r in results]
+    assert max(kept) > 1 and set(kept) <= set(range(1, default + 1)), kept
+    assert (inliers[default] >= inliers[1]).all(), inliers
+    assert recall[default] >= recall[1] + 0.1, recall
+    assert median[default] < 0.85 * median[1], median
+
+
 def test_register_without_a_model_in_a_fresh_process(tmp_path):
     pair = make_pair(
         load_generated(1, seed=6)[0][0].points, "partial_noise", np.random.default_rng(2)

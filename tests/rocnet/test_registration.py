@@ -48,7 +48,25 @@ def test_svd_and_icp_options(overfit):
     svd = register(pair.src, pair.tgt, overfit.model, estimator="svd")
     icp = register(pair.src, pair.tgt, overfit.model, icp=True)
     assert svd.success and icp.success and "icp" in icp.timings
+    assert svd.network_pass == 1  # the paper's SVD ablation: one pass, no refit
     assert errors(icp.transform, pair.transform)[0] < 1.0
+
+
+def test_network_passes_compose_into_the_input_frames(overfit):
+    """Each pass after the first runs on src moved by the pose so far; the pose returned maps
+    the input src onto the input tgt whatever the number of passes, and 0 is refused."""
+    pair = overfit.pair
+    for n in (1, 3):
+        result = register(pair.src * 10, pair.tgt * 10, overfit.model, passes=n)
+        assert result.success, result.reason
+        gt = pair.transform.copy()
+        gt[:3, 3] *= 10
+        rot, trans = errors(result.transform, gt)
+        assert rot < 1.0 and trans < 0.1, n
+        assert 1 <= result.network_pass <= n
+        assert result.to_dict()["network_pass"] == result.network_pass
+    with pytest.raises(ValueError, match="passes"):
+        register(pair.src, pair.tgt, overfit.model, passes=0)
 
 
 def test_large_clouds_are_subsampled_and_indices_still_refer_to_the_input(overfit):

@@ -1,0 +1,67 @@
+"""Network passes (``PoseConfig.passes``): ``register()`` with 1, 2 and 3 passes on the same
+validation pairs, through the evaluator's own per-pair code (``rocnet.evaluation``). Per set and
+setting: recall at (5 deg, 0.05r) and (1 deg, 0.01r), median rotation error, median K_c inlier
+ratio, how often each pass was the one kept, and the median time of ``register()`` per pair on
+one thread. One Markdown table.
+
+    python benchmarks/passes.py --val scans=runs/scans/shards/val-large-scans --pairs 64
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import torch  # noqa: E402
+from common import machine, print_table  # noqa: E402
+from validate_candidates import named  # noqa: E402
+
+from pipelines.eval_pairs import shard_pairs  # noqa: E402
+from rocnet.config import PoseConfig  # noqa: E402
+from rocnet.evaluation import aggregate, evaluate_pair  # noqa: E402
+from rocnet.model import RoCNet  # noqa: E402
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--model", default="rocnet/weights/rocnet-small.pt", help="a checkpoint")
+    p.add_argument("--val", type=named, action="append", required=True, help="NAME=shards,...")
+    p.add_argument("--passes", type=int, nargs="+", default=[1, 2, 3])
+    p.add_argument("--pairs", type=int, default=64)
+    args = p.parse_args()
+    torch.set_num_threads(1)
+    models = {"rocnet": RoCNet.from_checkpoint(args.model).eval()}
+    rows = []
+    for set_name, shards in args.val:
+        pairs = list(shard_pairs(shards, args.pairs)[0])
+        for n in args.passes:
+            pose = PoseConfig(passes=n)
+            results = [evaluate_pair(pair, ("rocnet",), models, pose)[0] for pair in pairs]
+            m = next(iter(aggregate(results).values()))["rocnet"]
+            kept = collections.Counter(r["network_pass"] for r in results)
+            rows.append(
+                [
+                    set_name,
+                    n,
+                    f"{m['recall_5deg_0.05r']:.3f}",
+                    f"{m['recall_1deg_0.01r']:.3f}",
+                    f"{m['rot_err_median']:.2f}",
+                    f"{m['kc_inlier_ratio']:.2f}",
+                    " / ".join(str(kept[k]) for k in range(1, n + 1)),
+                    f"{m['seconds_median'] * 1000:.0f}",
+                    len(results),
+                ]
+            )
+            print(" ".join(map(str, rows[-1])), flush=True)
+    print(f"\nMachine: {machine()}; model {args.model}\n")
+    header = ["set", "passes", "recall (5deg, 0.05r)", "recall (1deg, 0.01r)", "median R (deg)"]
+    header += ["K_c inliers", "pairs kept at pass 1 / 2 / 3", "register() (ms, median)", "pairs"]
+    print_table(header, rows)
+
+
+if __name__ == "__main__":
+    main()
