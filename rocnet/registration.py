@@ -312,12 +312,34 @@ def trial_rotations(search: bool) -> np.ndarray:
     return np.concatenate([cube[first : first + 1], np.delete(cube, first, axis=0)])
 
 
+@dataclass
+class NetworkPass:
+    """One network pass of ``register`` (normalised frames): src moved by ``start`` (4, 4), the
+    K_c matches of the network's assignment (src rows, tgt rows, probabilities) and the pose
+    estimate of moved src -> tgt."""
+
+    start: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+    scores: np.ndarray
+    estimate: PoseEstimate
+
+    @property
+    def support(self) -> tuple[bool, int]:
+        """What trials and passes are ranked by: a pose at all, then its RANSAC inliers."""
+        return self.estimate.success, self.estimate.inlier_count
+
+    @property
+    def transform(self) -> np.ndarray:
+        """(4, 4) the pose found for the unmoved src."""
+        return compose(self.estimate.transform, self.start)
+
+
 def match_and_pose(
     model: RoCNet, prep: Prepared, start: np.ndarray, pose: PoseConfig, timings
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, PoseEstimate, np.ndarray]:
+) -> NetworkPass:
     """The network on (src moved by ``start`` (4, 4), tgt), its K_c best matches and a pose for
-    them; adds to ``timings``' "network" and "pose". -> src rows, tgt rows, probabilities,
-    estimate (moved src -> tgt), start"""
+    them; adds to ``timings``' "network" and "pose"."""
     t = time.perf_counter()
     like = next(model.parameters())
     xs = apply_transform(prep.src, start)
@@ -328,31 +350,27 @@ def match_and_pose(
         out = model(**inputs)
     timings["network"] += time.perf_counter() - t
     t = time.perf_counter()
-    rows, cols, scores, est = pose_from_assignment(out["log_assignment"], xs, prep.tgt, pose)
+    found = NetworkPass(start, *pose_from_assignment(out["log_assignment"], xs, prep.tgt, pose))
     timings["pose"] += time.perf_counter() - t
-    return rows, cols, scores, est, start
+    return found
 
 
-def passes(model: RoCNet, prep: Prepared, pose: PoseConfig, timings):
-    """The network passes of ``register`` (normalised frames): with ``rotation_search``, src in
-    each trial orientation q and the pose of most inliers (the first on a tie: the identity);
-    then, up to ``pose.passes - 1`` times, the network again on src moved by the pose so far,
-    kept while its RANSAC has at least as many inliers (RANSAC only: the SVD ablation gets
-    the paper's one pass). -> (``match_and_pose``'s tuple, the
-    number of the pass kept, 1 for the first); the pose found is
-    ``compose(estimate.transform, start)``."""
-
-    def inliers(r):
-        return r[3].success, r[3].inliers.sum()
-
+def passes(model: RoCNet, prep: Prepared, pose: PoseConfig, timings) -> tuple[NetworkPass, int]:
+    """The network passes of ``register``: with ``rotation_search``, src in each trial
+    orientation and the pass of most support (the first on a tie: the identity); then, up to
+    ``pose.passes - 1`` times, the network again on src moved by the pose so far, kept while
+    its RANSAC has at least as many inliers (RANSAC only: the SVD ablation gets the paper's one
+    pass). -> (the pass kept, its number, 1 for the first)"""
     trials = (make_transform(q, np.zeros(3)) for q in trial_rotations(pose.rotation_search))
-    best = max((match_and_pose(model, prep, q, pose, timings) for q in trials), key=inliers)
+    best = max(
+        (match_and_pose(model, prep, q, pose, timings) for q in trials), key=lambda f: f.support
+    )
     kept = 1
     for n in range(2, (pose.passes if pose.estimator == "ransac" else 1) + 1):
-        if not best[3].success:
+        if not best.estimate.success:
             break
-        again = match_and_pose(model, prep, compose(best[3].transform, best[4]), pose, timings)
-        if inliers(again) < inliers(best):
+        again = match_and_pose(model, prep, best.transform, pose, timings)
+        if again.support < best.support:
             break
         best, kept = again, n
     return best, kept
@@ -414,8 +432,9 @@ def register(
     # 2. The network, then mutual max and the K_c best matches; 3. a pose from them
     # (normalised frames), over the trial orientations and network passes: T' = T_pass start.
     timings["network"] = timings["pose"] = 0.0
-    (rows, cols, scores, est, start), kept = passes(model, prep, pose, timings)
-    transform, fitness, rmse = compose(est.transform, start), 0.0, 0.0
+    found, kept = passes(model, prep, pose, timings)
+    rows, cols, scores, est = found.rows, found.cols, found.scores, found.estimate
+    transform, fitness, rmse = found.transform, 0.0, 0.0
     if est.success:  # ICP and the quality measures: the whole clouds (normalised), thinned once
         t = time.perf_counter()
         clouds = whole_clouds(
