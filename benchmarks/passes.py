@@ -59,7 +59,8 @@ def main() -> None:
             print(" ".join(map(str, rows[-1])), flush=True)
     print(f"\nMachine: {machine()}; model {args.model}\n")
     header = ["set", "passes", "recall (5deg, 0.05r)", "recall (1deg, 0.01r)", "median R (deg)"]
-    header += ["K_c inliers", "pairs kept at pass 1 / 2 / 3", "register() (ms, median)", "pairs"]
+    kept_at = " / ".join(str(k) for k in range(1, max(args.passes) + 1))
+    header += ["K_c inliers", f"pairs kept at pass {kept_at}", "register() (ms, median)", "pairs"]
     print_table(header, rows)
 
 
