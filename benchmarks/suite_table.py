@@ -17,6 +17,7 @@ COLUMNS = (  # (key, header, format)
     ("kc_inlier_ratio", "K_c inliers", "{:.2f}"),
     ("recall_5deg_0.05r", "recall (5deg, 0.05r)", "{:.2f}"),
     ("recall_1deg_0.01r", "recall (1deg, 0.01r)", "{:.2f}"),
+    ("recall_5deg_0.05r_sym", "(5deg, 0.05r) up to symmetry", "{:.2f}"),
     ("rot_err_median", "median R (deg)", "{:.2f}"),
     ("rmse_r", "RMSE(R)", "{:.2f}"),
     ("pairs", "pairs", "{:.0f}"),

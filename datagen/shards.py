@@ -52,12 +52,25 @@ def shard_seed(seed: int, index: int) -> int:
     return int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
 
 
+# Samples of the complete object stored with each synthetic pair (``shape.npy``, 24 kB), for
+# the evaluator's errors up to symmetry (``rocnet.metrics.symmetric_errors``).
+SHAPE_POINTS = 2048
+
+
+def shape_sample(points: np.ndarray, seed: int, size: int = SHAPE_POINTS) -> np.ndarray:
+    """``size`` of the object's (P, 3) surface samples (all when fewer), seeded."""
+    rng = np.random.default_rng([seed, 0x5A4E])
+    return points[rng.permutation(len(points))[:size]]
+
+
 def pair_sample(pair: Pair, shape: SourceShape, cfg: ModelConfig, key: str, seed: int) -> dict:
     """A Pair -> an encoded sample. The normals are estimated on the normalised clouds (the
     frame ``register`` uses, where r = 0.3 is meant); normalising does not rotate, so they are
-    the normals of the stored clouds too."""
+    the normals of the stored clouds too. Synthetic pairs carry ``shape_sample`` of the source
+    shape (src's frame: the protocols move only the target); real scans do not."""
     prep = prepare(pair.src, pair.tgt, cfg)
     arrays = {
+        "shape.npy": None if pair.protocol == "real" else shape_sample(shape.points, seed),
         "src.npy": pair.src,
         "tgt.npy": pair.tgt,
         "src_normals.npy": prep.src_normals,

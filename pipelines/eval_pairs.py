@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from datagen.pairs import ALL_PROTOCOLS, make_pair
-from datagen.shards import real_pair
+from datagen.shards import real_pair, shape_sample
 from datagen.sources import load_shapes
 from rocnet.config import config_hash, config_to_dict
 from rocnet.data import reader, shard_urls
@@ -51,6 +51,7 @@ def shard_pairs(spec: str, limit: int | None) -> tuple[Iterator[EvalPair], dict 
                 pose=batch["pose"][0].numpy().astype(np.float64),
                 corr=np.stack([rows, cols], 1),
                 meta=meta,
+                shape=None if batch["shape"][0] is None else batch["shape"][0].astype(np.float64),
             )
 
     return unique_ids(pairs()), manifest
@@ -108,6 +109,7 @@ def generated_pairs(cfg) -> tuple[Iterator[EvalPair], dict]:
                     pair.transform,
                     pair.corr,
                     pair.meta,
+                    None if protocol == "real" else shape_sample(shapes[j].points, cfg.seed),
                 )
 
     return pairs(), manifest

@@ -8,8 +8,10 @@ A sample holds lower-case keys (webdataset lower-cases them anyway):
 | ``src_normals.npy``, ``tgt_normals.npy`` | (N, 3), (M, 3) float32 PCA normals (eq. 1) |
 | ``corr.npy`` | (K, 2) int32 true matches (src row, tgt row); the rest go to the dustbins |
 | ``pose.npy`` | (4, 4) float64, maps src into tgt |
+| ``shape.npy`` | optional: (S, 3) float32 samples of the whole object, in src's frame |
 | ``meta.json`` | source shape, class, protocol, seed, crop and noise parameters |
 
+``shape.npy`` serves the evaluator's errors up to symmetry; real scans have none.
 Arrays are ``.npy`` bytes read with ``allow_pickle=False``; nothing is ever unpickled.
 
 ``webdataset`` belongs to the pipeline extra, so it is imported when a reader is built, not here.
@@ -33,6 +35,7 @@ from rocnet.matching import dense_assignment
 from rocnet.registration import normaliser
 
 ARRAY_KEYS = ("src.npy", "tgt.npy", "src_normals.npy", "tgt_normals.npy", "corr.npy", "pose.npy")
+SHAPE_KEY = "shape.npy"  # optional
 log = logging.getLogger(__name__)
 
 
@@ -55,6 +58,8 @@ def encode_sample(key: str, arrays: dict[str, np.ndarray], meta: dict) -> dict[s
     out: dict[str, bytes | str] = {"__key__": key}
     for k in ARRAY_KEYS:
         out[k] = encode_array(np.asarray(arrays[k], dtype=dtypes.get(k, np.float32)))
+    if arrays.get(SHAPE_KEY) is not None:
+        out[SHAPE_KEY] = encode_array(np.asarray(arrays[SHAPE_KEY], dtype=np.float32))
     out["meta.json"] = json.dumps(meta, sort_keys=True).encode()
     return out
 
@@ -67,6 +72,11 @@ def decode_sample(sample: dict) -> dict:
         raise ValueError(f"{where}: missing key(s) {missing}")
     out = {k[:-4]: decode_array(sample[k], f"{where}:{k}") for k in ARRAY_KEYS}
     out["meta"] = json.loads(sample["meta.json"])
+    if SHAPE_KEY in sample:
+        shape = decode_array(sample[SHAPE_KEY], f"{where}:{SHAPE_KEY}")
+        if shape.ndim != 2 or shape.shape[1] != 3:
+            raise ValueError(f"{where}: shape has shape {shape.shape}, expected (S, 3)")
+        out["shape"] = shape
     n, m = len(out["src"]), len(out["tgt"])
     shapes = {
         "src": (n, 3),
@@ -94,6 +104,8 @@ def normalise_sample(sample: dict) -> dict:
     out["src"] = apply_transform(sample["src"], to_src).astype(np.float32)
     out["tgt"] = apply_transform(sample["tgt"], to_tgt).astype(np.float32)
     out["pose"] = to_tgt @ sample["pose"] @ np.linalg.inv(to_src)
+    if "shape" in sample:
+        out["shape"] = apply_transform(sample["shape"], to_src).astype(np.float32)
     out["meta"] = {**sample["meta"], "normalised_scale": scale}
     return out
 
@@ -130,7 +142,8 @@ def dense_gt(corr: np.ndarray, n: int, m: int) -> torch.Tensor:
 
 def collate(samples: list[dict]) -> dict:
     """Stack same-sized samples into a batch: points and normals (B, N, 3), ``gt``
-    (B, N+1, M+1), ``pose`` (B, 4, 4), and the list of ``meta``."""
+    (B, N+1, M+1), ``pose`` (B, 4, 4), and the lists of ``meta`` and ``shape`` (each (S, 3),
+    or None where the sample has none)."""
     sizes = {(len(s["src"]), len(s["tgt"])) for s in samples}
     if len(sizes) != 1:
         raise ValueError(f"cannot batch clouds of different sizes {sorted(sizes)}; use batch 1")
@@ -142,6 +155,7 @@ def collate(samples: list[dict]) -> dict:
     batch["gt"] = torch.stack([dense_gt(s["corr"], n, m) for s in samples])
     batch["pose"] = torch.as_tensor(np.stack([s["pose"] for s in samples]))
     batch["meta"] = [s["meta"] for s in samples]
+    batch["shape"] = [s.get("shape") for s in samples]
     return batch
 
 

@@ -23,7 +23,7 @@ import numpy as np
 from rocnet.baselines import BASELINES, BaselineParams, classical_register
 from rocnet.config import PoseConfig
 from rocnet.geometry import object_radius, rotation_angle_deg
-from rocnet.metrics import match_inliers, pair_errors, registration_metrics
+from rocnet.metrics import match_inliers, pair_errors, registration_metrics, symmetric_errors
 from rocnet.ransac import ransac_with
 from rocnet.registration import register
 
@@ -46,6 +46,9 @@ class EvalPair:
     pose: np.ndarray  # (4, 4)
     corr: np.ndarray  # (K, 2) int (src row, tgt row); may be empty where unknown
     meta: dict = field(default_factory=dict)
+    # (S, 3) samples of the complete object in src's frame, for the errors up to symmetry
+    # (``metrics.symmetric_errors``); None where the whole object is unknown (real scans).
+    shape: np.ndarray | None = None
 
 
 # A K_c match is an inlier when its src point, moved by the true pose, lands within this share
@@ -60,13 +63,16 @@ def inlier_ratio(pair: EvalPair, matches: np.ndarray, ratio: float = INLIER_RATI
     return float(np.mean(match_inliers(pair.src, pair.tgt, pair.pose, matches, ratio)))
 
 
-def relative_recalls(group: list[dict]) -> dict[str, float]:
+def relative_recalls(group: list[dict], symmetric: bool = False) -> dict[str, float]:
     """Registration recall with the translation error measured in object radii, so that a
-    scan in metres is judged as a unit-sphere object is: keys ``recall_5deg_0.05r`` etc."""
-    rot = np.array([r["rot_err"] for r in group])
-    trans = np.array([r["trans_err"] / max(r.get("radius", 1.0), 1e-12) for r in group])
+    scan in metres is judged as a unit-sphere object is: keys ``recall_5deg_0.05r`` etc.
+    ``symmetric``: the same on the errors up to symmetry (``sym_rot_err``, ``sym_trans_err``),
+    keys ``recall_5deg_0.05r_sym`` etc."""
+    pre, suffix = ("sym_", "_sym") if symmetric else ("", "")
+    rot = np.array([r[pre + "rot_err"] for r in group])
+    trans = np.array([r[pre + "trans_err"] / max(r.get("radius", 1.0), 1e-12) for r in group])
     return {
-        f"recall_{deg:g}deg_{dist:g}r": float(np.mean((rot < deg) & (trans < dist)))
+        f"recall_{deg:g}deg_{dist:g}r{suffix}": float(np.mean((rot < deg) & (trans < dist)))
         for deg, dist in RELATIVE_RECALLS
     }
 
@@ -180,6 +186,10 @@ def evaluate_pair(
             "pose": np.asarray(pair.pose).ravel().tolist(),
             **quality,
         }
+        if pair.shape is not None:
+            row["sym_rot_err"], row["sym_trans_err"] = symmetric_errors(
+                transform, pair.pose, pair.shape
+            )
         if matches is not None and len(matches):
             row["kc_inlier_ratio"] = inlier_ratio(pair, matches)
         if matches is not None and len(pair.corr):
@@ -219,6 +229,8 @@ def aggregate(rows: list[dict]) -> dict[str, dict[str, dict[str, float]]]:
         m["pairs"] = float(len(group))
         m["seconds_median"] = float(np.median([r["seconds"] for r in group]))
         m.update(relative_recalls(group))
+        if all("sym_rot_err" in r for r in group):
+            m.update(relative_recalls(group, symmetric=True))
         if all("kc_inlier_ratio" in r for r in group):
             m["kc_inlier_ratio"] = float(np.median([r["kc_inlier_ratio"] for r in group]))
         if all("match_correct" in r for r in group):

@@ -9,9 +9,16 @@ R_gt^T R_pred), the translation error norm, and registration recall at threshold
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-from rocnet.geometry import apply_transform, object_radius, rotation_angle_deg
+from rocnet.geometry import (
+    apply_transform,
+    invert_transform,
+    kabsch,
+    object_radius,
+    rotation_angle_deg,
+)
 
 RECALL_THRESHOLDS = ((1.0, 0.01), (5.0, 0.05))  # (degrees, metres)
 
@@ -85,3 +92,53 @@ def match_inliers(
     ``ratio`` times src's radius of their tgt point (the same share on any unit)."""
     moved = apply_transform(src[matches[:, 0]], pose)
     return np.linalg.norm(moved - tgt[matches[:, 1]], axis=1) < ratio * object_radius(src)
+
+
+# Up to symmetry: a symmetric object (a bench, a bookshelf, a vase) has several right poses, and
+# the data cannot tell them apart. A pose counts as right up to symmetry when it is within the
+# recall thresholds of some pose under which the complete shape overlays itself: its points land
+# on the shape within SYMMETRY_TOL of the radius (mean distance) beyond the sampling's own spread.
+SYMMETRY_TOL = 0.01
+
+
+def nearest_symmetry(shape: np.ndarray, start: np.ndarray, iters: int = 40):
+    """The rigid self-map of ``shape`` nearest to ``start``: point-to-point ICP of one half of
+    the sample (even rows) onto the other (odd rows) from ``start``.
+
+    shape: (S, 3) samples of the complete surface, start: (4, 4) ->
+    (G (4, 4), excess): the mean distance from G's moved half to the other half, minus the
+    identity's (the sampling's spread), in radii of the shape. A true symmetry has excess ~ 0.
+    """
+    shape = np.asarray(shape, dtype=np.float64)
+    a, b = shape[0::2], shape[1::2]
+    if len(a) < 3 or len(b) < 3:
+        raise ValueError(f"a symmetry needs at least 6 shape points, got {len(shape)}")
+    tree = cKDTree(b)
+    g = np.asarray(start, dtype=np.float64)
+    for _ in range(iters):
+        _, j = tree.query(apply_transform(a, g))
+        new = kabsch(a, b[j])
+        done = np.abs(new - g).max() < 1e-7
+        g = new
+        if done:
+            break
+    spread = tree.query(a)[0].mean()
+    reach = tree.query(apply_transform(a, g))[0].mean()
+    return g, float((reach - spread) / max(object_radius(shape), 1e-12))
+
+
+def symmetric_errors(
+    pred: np.ndarray, gt: np.ndarray, shape: np.ndarray, tol: float = SYMMETRY_TOL
+) -> tuple[float, float]:
+    """The rotation (degrees) and translation errors of ``pred`` (4, 4) against the nearest
+    right pose up to the symmetries of ``shape`` (S, 3), the complete object in the source's
+    frame: gt @ G, where G is the ``nearest_symmetry`` of the error inv(gt) @ pred when its
+    excess is at most ``tol``. Never more than the plain errors: gt itself is always right."""
+    pred, gt = np.asarray(pred, np.float64), np.asarray(gt, np.float64)
+    rot, trans = pair_errors(pred[None], gt[None])
+    g, excess = nearest_symmetry(shape, invert_transform(gt) @ pred)
+    if excess <= tol:
+        s_rot, s_trans = pair_errors(pred[None], (gt @ g)[None])
+        if s_rot[0] < rot[0]:
+            return float(s_rot[0]), float(s_trans[0])
+    return float(rot[0]), float(trans[0])

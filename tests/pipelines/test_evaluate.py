@@ -157,6 +157,8 @@ def test_two_ray_workers_evaluate_a_registered_model(registry):
         for m in methods.values():
             assert all(np.isfinite(v) for v in m.values())
     assert "match_precision" in table["all"]["rocnet"]
+    for m in table["all"].values():  # up to symmetry, a method can only be more often right
+        assert m["recall_5deg_0.05r"] <= m["recall_5deg_0.05r_sym"]
     # The MLflow evaluation run, linked both ways to the version.
     client = mlflow.MlflowClient()
     run = client.get_run(result["run_id"])
@@ -177,6 +179,8 @@ def test_two_ray_workers_evaluate_a_registered_model(registry):
         lines = list(csv.DictReader(f))
     assert len(lines) == 24 and all(0 <= float(r["true_rot_deg"]) <= 180 for r in lines)
     assert {r["network_pass"] for r in lines if r["method"] == "rocnet"} <= {"1", "2", "3"}
+    assert all(float(r["sym_rot_err"]) <= float(r["rot_err"]) for r in lines)
+    assert "recall(5deg, 0.05r) up to symmetry" in report
     pngs = sorted((out / "figures").glob("*.png"))
     assert any(p.name.startswith("cdf_") for p in pngs)
     assert any(p.name.startswith("matches_") for p in pngs)
@@ -219,6 +223,7 @@ def test_promotion_is_decided_on_the_same_pairs(registry, overfit):
     )
     result = evaluate(cfg, progress=False)
     assert result["champion"] == 1 and "champion" in result["table"]["partial"]
+    assert "recall_5deg_0.05r_sym" in result["table"]["partial"]["rocnet"]  # shape.npy read
     assert result["promoted"], result["why"]
     assert "rot_err_median" in result["why"] and "champion" in result["why"]
     assert int(mlflow.MlflowClient().get_model_version_by_alias("tiny", "champion").version) == 2

@@ -70,3 +70,28 @@ def test_the_turns_repeat_for_a_seed_and_differ_between_seeds(shard):
 def test_a_turn_out_of_range_is_refused_when_the_reader_is_built(shard):
     with pytest.raises(ValueError, match="turn_deg must be in"):
         reader(shard, turn_deg=-10)
+
+
+def test_synthetic_pairs_carry_the_whole_object_in_the_source_frame(shard):
+    from scipy.spatial import cKDTree
+
+    for batch in read(shard):  # normalised: the object moved with the source
+        shape = batch["shape"][0]
+        assert shape.shape == (2048, 3)
+        src, tgt = batch["src"][0].numpy(), batch["tgt"][0].numpy()
+        # src is a noisy crop of the object: every point lies on it (noise clipped at 0.05) ...
+        assert cKDTree(shape).query(src)[0].max() < 0.08
+        # ... and the object under the true pose is where the target lies
+        moved = apply_transform(shape, batch["pose"][0].numpy())
+        assert cKDTree(moved).query(tgt)[0].max() < 0.08
+
+
+def test_real_scan_pairs_carry_no_object():
+    from datagen.pairs import Pair
+    from rocnet.data import SHAPE_KEY
+
+    shape = load_generated(1, seed=4)[0][0]
+    pair = make_pair(shape.points, "clean", np.random.default_rng(0), ProtocolParams(256))
+    real = Pair(pair.src, pair.tgt, pair.transform, pair.corr, "real")
+    assert SHAPE_KEY in pair_sample(pair, shape, ModelConfig(), "a", 0)
+    assert SHAPE_KEY not in pair_sample(real, shape, ModelConfig(), "b", 0)

@@ -3,7 +3,13 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from rocnet.geometry import make_transform
-from rocnet.metrics import matching_metrics, pair_errors, registration_metrics
+from rocnet.metrics import (
+    matching_metrics,
+    nearest_symmetry,
+    pair_errors,
+    registration_metrics,
+    symmetric_errors,
+)
 
 
 def pose(z_deg=0.0, t=(0, 0, 0)):
@@ -54,3 +60,41 @@ def test_matching_metrics_hand_computed():
     assert m["recall"] == pytest.approx(1 / 3)
     assert m["accuracy"] == pytest.approx(2 / 5)
     assert m["f1"] == pytest.approx(1 / 3)
+
+
+def box_surface(rng, knob: bool = False, n: int = 2048) -> np.ndarray:
+    """Samples of a 1 x 0.6 x 0.3 box's surface, centred at the origin; ``knob``: with a small
+    box on one corner."""
+    import open3d as o3d
+
+    from rocnet.geometry import sample_surface
+
+    mesh = o3d.geometry.TriangleMesh.create_box(1.0, 0.6, 0.3).translate((-0.5, -0.3, -0.15))
+    if knob:
+        mesh += o3d.geometry.TriangleMesh.create_box(0.3, 0.3, 0.3).translate((0.35, 0.15, 0.0))
+    return sample_surface(np.asarray(mesh.vertices), np.asarray(mesh.triangles), n, rng)
+
+
+def test_a_symmetric_twin_is_right_up_to_symmetry_and_only_for_a_symmetric_shape():
+    rng = np.random.default_rng(0)
+    gt = make_transform(Rotation.random(random_state=1).as_matrix(), np.array([0.3, -0.2, 0.1]))
+    half_turn = pose(180.0)  # a box centred at the origin maps onto itself
+    box = box_surface(rng)
+    rot, _ = pair_errors((gt @ half_turn)[None], gt[None])
+    assert rot[0] > 179  # the plain metric counts the twin as wrong
+    s_rot, s_trans = symmetric_errors(gt @ half_turn, gt, box)
+    assert s_rot < 1.0 and s_trans < 0.01
+    # A knob on one corner breaks the symmetry: the same pose is then wrong either way.
+    knobbed = box_surface(rng, knob=True)
+    s_rot, _ = symmetric_errors(gt @ half_turn, gt, knobbed)
+    assert s_rot > 179
+    # A near pose of the asymmetric shape keeps (about) its plain error: no twin to borrow from.
+    near = gt @ make_transform(Rotation.from_rotvec([0, 0.06, 0.04]).as_matrix(), np.zeros(3))
+    rot, _ = pair_errors(near[None], gt[None])
+    s_rot, _ = symmetric_errors(near, gt, knobbed)
+    assert rot[0] - 1.0 < s_rot <= rot[0]
+
+
+def test_nearest_symmetry_needs_a_shape():
+    with pytest.raises(ValueError, match="at least 6 shape points"):
+        nearest_symmetry(np.zeros((4, 3)), np.eye(4))

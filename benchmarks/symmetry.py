@@ -1,0 +1,59 @@
+"""How many of each method's misses are symmetric twins: from evaluator reports (``pairs.csv``
+with ``sym_rot_err``), per protocol and method, the pairs right within (5 deg, 0.05r), those
+right only up to the object's symmetry, and those wrong either way, with the plain rotation
+error of the twins (a half-turn twin is 180 degrees off).
+
+    python benchmarks/symmetry.py runs/scans/eval-sym-large [more report folders ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+DEG, DIST = 5.0, 0.05  # the recall's thresholds (degrees, share of the radius)
+
+
+def right(rot: float, trans: float, radius: float) -> bool:
+    return rot < DEG and trans / max(radius, 1e-12) < DIST
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("reports", type=Path, nargs="+", help="folders holding pairs.csv")
+    args = ap.parse_args()
+    groups: dict[tuple[str, str, str], list[dict]] = defaultdict(list)
+    for folder in args.reports:
+        with open(folder / "pairs.csv") as f:
+            for r in csv.DictReader(f):
+                if r["sym_rot_err"]:  # real scans have no whole object
+                    groups[folder.name, r["protocol"], r["method"]].append(r)
+    print(
+        "| report | protocol | method | pairs | right | right up to symmetry only | wrong "
+        "| twins' plain R error, median (deg) |"
+    )
+    print("|---|---|---|---:|---:|---:|---:|---:|")
+    for (report, protocol, method), rows in sorted(groups.items()):
+        plain = [
+            right(float(r["rot_err"]), float(r["trans_err"]), float(r["radius"])) for r in rows
+        ]
+        sym = [
+            right(float(r["sym_rot_err"]), float(r["sym_trans_err"]), float(r["radius"]))
+            for r in rows
+        ]
+        twins = [
+            float(r["rot_err"]) for r, p, s in zip(rows, plain, sym, strict=True) if s and not p
+        ]
+        median = f"{np.median(twins):.0f}" if twins else "-"
+        print(
+            f"| {report} | {protocol} | {method} | {len(rows)} | {sum(plain)} | {len(twins)} "
+            f"| {len(rows) - sum(sym)} | {median} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
