@@ -95,7 +95,10 @@ class PoseConfig:
     # ... times these, stage by stage: (1.0, 0.5, 0.25) is coarse to fine. One stage by default:
     # on noisy pairs the finer stages lost precision (docs/method.md, "ICP refinement").
     icp_schedule: tuple[float, ...] = (1.0,)
-    icp_normal_radius: float = 0.3  # the target's PCA normals for ICP (eq. 1's, r = 0.3)
+    # The target's PCA normals for ICP, within this radius (unit sphere; 128 neighbours at most).
+    # Not eq. 1's 0.3, which blurs thin parts and let ICP slide off right poses (docs/method.md,
+    # "ICP normals", session 16).
+    icp_normal_radius: float = 0.15
     icp_iters: int = 30  # per stage, or until fitness and RMSE change by < 1e-6
     num_points: int = 1024  # clouds larger than this are subsampled (uniformly at random)
     # ... after a voxel grid of this share of src's radius evens out a scanner's density
@@ -141,6 +144,9 @@ class PoseConfig:
         _check(self.estimator in ("ransac", "svd"), "estimator: ransac or svd")
         _check(self.num_points >= 16, "num_points must be >= 16")
         _check(self.voxel_ratio >= 0, "voxel_ratio must be >= 0")
+        _check(self.icp_threshold > 0, "icp_threshold must be > 0")
+        _check(self.icp_normal_radius > 0, "icp_normal_radius must be > 0")
+        _check(self.icp_iters >= 1, "icp_iters must be >= 1")
         _check(
             len(self.icp_schedule) >= 1 and all(f > 0 for f in self.icp_schedule),
             "icp_schedule: one or more fractions > 0",

@@ -54,3 +54,19 @@ def test_hash_is_stable_and_sensitive():
     assert config_hash(ModelConfig()) == config_hash(ModelConfig())
     assert config_hash(ModelConfig()) != config_hash(ModelConfig(dim=64))
     assert config_to_dict(ModelConfig())["dgcnn_channels"] == [64, 64, 128, 256]
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("icp_normal_radius: 0\n", "icp_normal_radius must be > 0"),
+        ("icp_threshold: -0.05\n", "icp_threshold must be > 0"),
+        ("icp_iters: 0\n", "icp_iters must be >= 1"),
+        ("passes: 0\n", "passes must be >= 1"),
+    ],
+)
+def test_bad_pose_settings_are_refused_with_the_reason(tmp_path, text, message):
+    path = tmp_path / "pose.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message):
+        load_config(PoseConfig, path)

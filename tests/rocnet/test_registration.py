@@ -220,3 +220,27 @@ def test_rotation_search_registers_a_scan_turned_beyond_the_training_range():
     assert result.success, result.reason
     assert rotation_angle_deg(result.transform[:3, :3].T @ truth[:3, :3]) < 5.0
     assert np.linalg.norm(result.transform[:3, 3] - truth[:3, 3]) < 0.05
+
+
+def test_icp_keeps_a_right_pose_right_on_a_thin_flat_object():
+    """A plate 4% of its length thick: point-to-plane ICP from the true pose must stay there.
+    With normals over 0.3 of the radius (the default until session 16) the plate's two faces
+    and its rim blur into one normal, and ICP slid 20 to 90 degrees away on most draws."""
+    import open3d as o3d
+
+    from rocnet.geometry import sample_surface
+    from rocnet.registration import icp_refine, normaliser
+
+    mesh = o3d.geometry.TriangleMesh.create_box(1.4, 0.8, 0.04).translate((-0.7, -0.4, -0.02))
+    plate = sample_surface(
+        np.asarray(mesh.vertices), np.asarray(mesh.triangles), 10_000, np.random.default_rng(0)
+    )
+    errors = []
+    for i in range(6):
+        pair = make_pair(plate, "partial_noise", np.random.default_rng(i))
+        to_src, to_tgt, _ = normaliser(pair.src, pair.tgt)  # register()'s frame
+        truth = to_tgt @ pair.transform @ np.linalg.inv(to_src)
+        src, tgt = apply_transform(pair.src, to_src), apply_transform(pair.tgt, to_tgt)
+        refined = icp_refine(src, tgt, truth, PoseConfig())
+        errors.append(rotation_angle_deg(refined[:3, :3] @ truth[:3, :3].T))
+    assert np.median(errors) < 1.5 and max(errors) < 10, np.round(errors, 2)
