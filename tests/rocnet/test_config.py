@@ -26,21 +26,25 @@ def test_nested_sections_and_dotted_overrides(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "text, message",
+    "cls, text, message",
     [
-        ("dimm: 64\n", "unknown key"),
-        ("dim: sixty\n", "expected int"),
-        ("dim: 30\n", "multiple of heads"),
-        ("attention_mode: fast\n", "binned or exact"),
-        ("- 1\n- 2\n", "mapping"),
-        ("dim: [\n", "not valid YAML"),
+        (ModelConfig, "dimm: 64\n", "unknown key"),
+        (ModelConfig, "dim: sixty\n", "expected int"),
+        (ModelConfig, "dim: 30\n", "multiple of heads"),
+        (ModelConfig, "attention_mode: fast\n", "binned or exact"),
+        (ModelConfig, "- 1\n- 2\n", "mapping"),
+        (ModelConfig, "dim: [\n", "not valid YAML"),
+        (PoseConfig, "icp_normal_radius: 0\n", "icp_normal_radius must be > 0"),
+        (PoseConfig, "icp_threshold: -0.05\n", "icp_threshold must be > 0"),
+        (PoseConfig, "icp_iters: 0\n", "icp_iters must be >= 1"),
+        (PoseConfig, "passes: 0\n", "passes must be >= 1"),
     ],
 )
-def test_bad_configs_are_refused_with_the_reason(tmp_path, text, message):
+def test_bad_configs_are_refused_with_the_reason(tmp_path, cls, text, message):
     path = tmp_path / "bad.yaml"
     path.write_text(text)
     with pytest.raises(ValueError, match=message):
-        load_config(ModelConfig, path)
+        load_config(cls, path)
 
 
 def test_bad_override_and_missing_file(tmp_path):
@@ -54,19 +58,3 @@ def test_hash_is_stable_and_sensitive():
     assert config_hash(ModelConfig()) == config_hash(ModelConfig())
     assert config_hash(ModelConfig()) != config_hash(ModelConfig(dim=64))
     assert config_to_dict(ModelConfig())["dgcnn_channels"] == [64, 64, 128, 256]
-
-
-@pytest.mark.parametrize(
-    "text, message",
-    [
-        ("icp_normal_radius: 0\n", "icp_normal_radius must be > 0"),
-        ("icp_threshold: -0.05\n", "icp_threshold must be > 0"),
-        ("icp_iters: 0\n", "icp_iters must be >= 1"),
-        ("passes: 0\n", "passes must be >= 1"),
-    ],
-)
-def test_bad_pose_settings_are_refused_with_the_reason(tmp_path, text, message):
-    path = tmp_path / "pose.yaml"
-    path.write_text(text)
-    with pytest.raises(ValueError, match=message):
-        load_config(PoseConfig, path)
