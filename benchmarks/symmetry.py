@@ -51,7 +51,7 @@ def main() -> None:
         median = f"{np.median(twins):.0f}" if twins else "-"
         print(
             f"| {report} | {protocol} | {method} | {len(rows)} | {sum(plain)} | {len(twins)} "
-            f"| {len(rows) - sum(sym)} | {median} |"
+            f"| {len(rows) - sum(plain) - len(twins)} | {median} |"
         )
 
 

@@ -63,18 +63,25 @@ def inlier_ratio(pair: EvalPair, matches: np.ndarray, ratio: float = INLIER_RATI
     return float(np.mean(match_inliers(pair.src, pair.tgt, pair.pose, matches, ratio)))
 
 
+def _within(group: list[dict], prefix: str, deg: float, dist: float) -> np.ndarray:
+    rot = np.array([r[prefix + "rot_err"] for r in group])
+    trans = np.array([r[prefix + "trans_err"] / max(r.get("radius", 1.0), 1e-12) for r in group])
+    return (rot < deg) & (trans < dist)
+
+
 def relative_recalls(group: list[dict], symmetric: bool = False) -> dict[str, float]:
     """Registration recall with the translation error measured in object radii, so that a
     scan in metres is judged as a unit-sphere object is: keys ``recall_5deg_0.05r`` etc.
-    ``symmetric``: the same on the errors up to symmetry (``sym_rot_err``, ``sym_trans_err``),
-    keys ``recall_5deg_0.05r_sym`` etc."""
-    pre, suffix = ("sym_", "_sym") if symmetric else ("", "")
-    rot = np.array([r[pre + "rot_err"] for r in group])
-    trans = np.array([r[pre + "trans_err"] / max(r.get("radius", 1.0), 1e-12) for r in group])
-    return {
-        f"recall_{deg:g}deg_{dist:g}r{suffix}": float(np.mean((rot < deg) & (trans < dist)))
-        for deg, dist in RELATIVE_RECALLS
-    }
+    ``symmetric``: recall up to symmetry, keys ``recall_5deg_0.05r_sym`` etc.: a pair counts
+    when it is within the thresholds under the true pose or under its symmetric twin
+    (``sym_rot_err``, ``sym_trans_err``)."""
+    out = {}
+    for deg, dist in RELATIVE_RECALLS:
+        right = _within(group, "", deg, dist)
+        if symmetric:
+            right |= _within(group, "sym_", deg, dist)
+        out[f"recall_{deg:g}deg_{dist:g}r{'_sym' if symmetric else ''}"] = float(np.mean(right))
+    return out
 
 
 # Bins of the true rotation angle (degrees) for ``recall_by_rotation``: how far a method

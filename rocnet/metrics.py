@@ -133,7 +133,8 @@ def symmetric_errors(
     """The rotation (degrees) and translation errors of ``pred`` (4, 4) against the nearest
     right pose up to the symmetries of ``shape`` (S, 3), the complete object in the source's
     frame: gt @ G, where G is the ``nearest_symmetry`` of the error inv(gt) @ pred when its
-    excess is at most ``tol``. Never more than the plain errors: gt itself is always right."""
+    excess is at most ``tol``, when that twin is nearer in rotation; else the plain errors
+    (gt itself is always right). The rotation error is never above the plain one."""
     pred, gt = np.asarray(pred, np.float64), np.asarray(gt, np.float64)
     rot, trans = pair_errors(pred[None], gt[None])
     g, excess = nearest_symmetry(shape, invert_transform(gt) @ pred)
