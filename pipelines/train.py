@@ -73,6 +73,12 @@ class TrainConfig:
     # Augmentation: each training target turned by up to this many degrees about a random axis
     # (rocnet.data.RandomTurns), as two real scans differ by their view change. 0: none.
     turn_deg: float = 0.0
+    # Augmentation: this share of the training pairs posed as a later network pass sees them
+    # (PoseConfig.passes): the source moved by the true pose spoilt by a turn of up to
+    # later_pass_deg and a shift of up to later_pass_offset (rocnet.data.LaterPasses). 0: none.
+    later_pass_share: float = 0.0
+    later_pass_deg: float = 20.0
+    later_pass_offset: float = 0.1
 
 
 def lr_at(step: int, total: int, cfg: TrainConfig) -> float:
@@ -157,6 +163,11 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
         stats=stats,
         normalize=True,
         turn_deg=cfg.turn_deg,
+        later_pass=(
+            (cfg.later_pass_share, cfg.later_pass_deg, cfg.later_pass_offset)
+            if cfg.later_pass_share > 0
+            else None
+        ),
     )
     consumed = state.step * cfg.grad_accum
     batches = take(itertools.islice(stream, consumed, None), (steps - state.step) * cfg.grad_accum)

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from rocnet.geometry import apply_transform, random_turn, turn_cloud
+from rocnet.geometry import apply_transform, make_transform, random_turn, turn_cloud
 from rocnet.matching import dense_assignment
 from rocnet.registration import normaliser
 
@@ -135,6 +135,49 @@ class RandomTurns:
         return turn_target(sample, random_turn(self.rng, self.max_angle_deg))
 
 
+def move_source(sample: dict, start: np.ndarray) -> dict:
+    """The sample with its source moved by (4, 4) ``start``, as a later network pass moves it
+    (``rocnet.registration.match_and_pose``): points, normals and the whole object move, the
+    pose follows (pose @ inv(start)), the matches stay."""
+    out = dict(sample)
+    out["src"] = apply_transform(sample["src"], start).astype(np.float32)
+    out["src_normals"] = (sample["src_normals"] @ start[:3, :3].T).astype(np.float32)
+    out["pose"] = sample["pose"] @ np.linalg.inv(start)
+    if "shape" in sample:
+        out["shape"] = apply_transform(sample["shape"], start).astype(np.float32)
+    return out
+
+
+class LaterPasses:
+    """A webdataset map stage: a ``share`` of the samples posed as a later network pass sees
+    them (``PoseConfig.passes``): the source moved by the true pose spoilt by an error E, so
+    that the pair's pose becomes E, a rotation by U[0, ``max_angle_deg``] about a random axis
+    through the target's centroid and a shift of up to ``max_offset`` (uniform in the ball),
+    in the normalised frame's units. From one seeded generator, as ``RandomTurns``."""
+
+    def __init__(self, share: float, max_angle_deg: float, max_offset: float, seed: int):
+        if not 0 < share <= 1:
+            raise ValueError(f"later_pass_share must be in (0, 1], got {share}")
+        if not 0 < max_angle_deg <= 180:
+            raise ValueError(f"later_pass_deg must be in (0, 180] degrees, got {max_angle_deg}")
+        if max_offset < 0:
+            raise ValueError(f"later_pass_offset must be >= 0, got {max_offset}")
+        self.share, self.max_angle_deg, self.max_offset = share, max_angle_deg, max_offset
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, sample: dict) -> dict:
+        # every sample draws alike, posed or not, so the stream's draws do not depend on the share
+        posed = self.rng.uniform() < self.share
+        rotation = random_turn(self.rng, self.max_angle_deg)
+        shift = self.rng.normal(size=3)
+        shift *= self.max_offset * self.rng.uniform() ** (1 / 3) / np.linalg.norm(shift)
+        if not posed:
+            return sample
+        centre = sample["tgt"].mean(0)
+        error = make_transform(rotation, centre - rotation @ centre + shift)
+        return move_source(sample, np.linalg.inv(error) @ sample["pose"])
+
+
 def dense_gt(corr: np.ndarray, n: int, m: int) -> torch.Tensor:
     """(K, 2) true matches -> the dense (N+1, M+1) assignment the gap loss takes."""
     return dense_assignment(torch.as_tensor(corr), n, m)
@@ -202,6 +245,7 @@ def reader(
     stats: ReadStats | None = None,
     normalize: bool = False,
     turn_deg: float = 0.0,
+    later_pass: tuple[float, float, float] | None = None,
 ) -> Iterable[dict]:
     """A webdataset pipeline over ``urls`` (local paths or ``pipe:`` URLs) -> batches.
 
@@ -213,7 +257,9 @@ def reader(
     ``normalize=True`` yields samples in ``register``'s frame (``normalise_sample``), as
     training and validation want them. ``turn_deg > 0`` (training augmentation) turns each
     target by up to that many degrees about a random axis (``RandomTurns``), seeded by
-    (seed, rank).
+    (seed, rank). ``later_pass`` = (share, max degrees, max offset) (training augmentation)
+    poses that share of the pairs as a later network pass sees them, after the turns
+    (``LaterPasses``), seeded by (seed, rank) as well.
     """
     import webdataset as wds
 
@@ -237,6 +283,7 @@ def reader(
         wds.map(decode_sample, handler=stats.sample_handler),
         *([wds.map(normalise_sample)] if normalize else []),
         *([wds.map(RandomTurns(turn_deg, seed * 1_000_003 + rank))] if turn_deg > 0 else []),
+        *([wds.map(LaterPasses(*later_pass, seed * 1_000_003 + rank + 7))] if later_pass else []),
         wds.batched(batch_size, collation_fn=collate, partial=not resampled),
     ]
     pipeline = wds.DataPipeline(*stages)

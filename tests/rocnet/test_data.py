@@ -11,7 +11,7 @@ from datagen.shards import pair_sample, write_shard
 from datagen.sources import load_generated
 from rocnet.config import ModelConfig
 from rocnet.data import reader
-from rocnet.geometry import apply_transform, rotation_angle_deg
+from rocnet.geometry import apply_transform, kabsch, rotation_angle_deg
 
 
 @pytest.fixture(scope="module")
@@ -33,8 +33,8 @@ def shard(tmp_path_factory):
     return [str(folder / "shard-000000.tar")]
 
 
-def read(urls, **kw):
-    return list(itertools.islice(reader(urls, normalize=True, **kw), 6))
+def read(urls, n=6, **kw):
+    return list(itertools.islice(reader(urls, normalize=True, **kw), n))
 
 
 def match_residual(batch) -> np.ndarray:
@@ -70,6 +70,45 @@ def test_the_turns_repeat_for_a_seed_and_differ_between_seeds(shard):
 def test_a_turn_out_of_range_is_refused_when_the_reader_is_built(shard):
     with pytest.raises(ValueError, match="turn_deg must be in"):
         reader(shard, turn_deg=-10)
+
+
+def test_later_pass_pairs_are_near_aligned_and_keep_their_matches(shard):
+    """TrainConfig.later_pass_share: a pair posed as a later network pass sees it, the source
+    moved near the target, its pose a small error, every true match still true."""
+    from scipy.spatial import cKDTree
+
+    plain, posed = read(shard), read(shard, turn_deg=90, seed=3, later_pass=(1.0, 20.0, 0.1))
+    for a, b in zip(plain, posed, strict=True):
+        np.testing.assert_allclose(match_residual(a), match_residual(b), atol=1e-5)
+        pose = b["pose"][0].numpy()
+        assert rotation_angle_deg(pose[:3, :3]) <= 20 + 1e-4
+        # the error turns about the target's centroid (0 when normalised) and shifts by <= 0.1
+        assert np.linalg.norm(pose[:3, 3]) <= 0.1 + 1e-5
+        # the source lies on the target where they overlap, as after a good first pass
+        src, tgt = b["src"][0].numpy(), b["tgt"][0].numpy()
+        assert np.median(cKDTree(tgt).query(src)[0]) < 0.2
+        moved = apply_transform(b["shape"][0], pose)  # the object moved with the source
+        assert cKDTree(moved).query(tgt)[0].max() < 0.08
+        moved_by = kabsch(a["src"][0].numpy(), src)  # the source moved rigidly, its normals too
+        np.testing.assert_allclose(apply_transform(a["src"][0].numpy(), moved_by), src, atol=1e-4)
+        turn = moved_by[:3, :3]
+        normals = b["src_normals"][0].numpy()
+        np.testing.assert_allclose(normals, a["src_normals"][0].numpy() @ turn.T, atol=1e-4)
+
+
+def test_a_share_of_later_pass_pairs_and_bad_settings(shard):
+    def near(**kw):  # pairs rotated by at most 20 degrees, of 120
+        batches = read(shard * 20, n=120, turn_deg=90, seed=1, **kw)
+        return sum(rotation_angle_deg(b["pose"][0].numpy()[:3, :3]) <= 20 for b in batches)
+
+    assert near() < 12 and 40 <= near(later_pass=(0.5, 20.0, 0.1)) <= 80
+    for bad, message in (
+        ((0.0, 20.0, 0.1), "later_pass_share"),
+        ((0.5, 0.0, 0.1), "later_pass_deg"),
+        ((0.5, 20.0, -1.0), "later_pass_offset"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            reader(shard, later_pass=bad)
 
 
 def test_synthetic_pairs_carry_the_whole_object_in_the_source_frame(shard):
