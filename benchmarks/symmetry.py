@@ -15,11 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-DEG, DIST = 5.0, 0.05  # the recall's thresholds (degrees, share of the radius)
+from rocnet.evaluation import RELATIVE_RECALLS, within
 
-
-def right(rot: float, trans: float, radius: float) -> bool:
-    return rot < DEG and trans / max(radius, 1e-12) < DIST
+DEG, DIST = RELATIVE_RECALLS[0]  # the recall's thresholds (degrees, share of the radius)
 
 
 def main() -> None:
@@ -38,13 +36,8 @@ def main() -> None:
     )
     print("|---|---|---|---:|---:|---:|---:|---:|")
     for (report, protocol, method), rows in sorted(groups.items()):
-        plain = [
-            right(float(r["rot_err"]), float(r["trans_err"]), float(r["radius"])) for r in rows
-        ]
-        sym = [
-            right(float(r["sym_rot_err"]), float(r["sym_trans_err"]), float(r["radius"]))
-            for r in rows
-        ]
+        plain = within(rows, "", DEG, DIST)
+        sym = within(rows, "sym_", DEG, DIST)
         twins = [
             float(r["rot_err"]) for r, p, s in zip(rows, plain, sym, strict=True) if s and not p
         ]

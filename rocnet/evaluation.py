@@ -23,7 +23,13 @@ import numpy as np
 from rocnet.baselines import BASELINES, BaselineParams, classical_register
 from rocnet.config import PoseConfig
 from rocnet.geometry import object_radius, rotation_angle_deg
-from rocnet.metrics import match_inliers, pair_errors, registration_metrics, symmetric_errors
+from rocnet.metrics import (
+    SelfMaps,
+    match_inliers,
+    pair_errors,
+    registration_metrics,
+    symmetric_errors,
+)
 from rocnet.ransac import ransac_with
 from rocnet.registration import register
 
@@ -63,9 +69,14 @@ def inlier_ratio(pair: EvalPair, matches: np.ndarray, ratio: float = INLIER_RATI
     return float(np.mean(match_inliers(pair.src, pair.tgt, pair.pose, matches, ratio)))
 
 
-def _within(group: list[dict], prefix: str, deg: float, dist: float) -> np.ndarray:
-    rot = np.array([r[prefix + "rot_err"] for r in group])
-    trans = np.array([r[prefix + "trans_err"] / max(r.get("radius", 1.0), 1e-12) for r in group])
+def within(group: list[dict], prefix: str, deg: float, dist: float) -> np.ndarray:
+    """(P,) bool: which rows (of ``pairs.csv``, numbers or their text) are right within ``deg``
+    degrees and ``dist`` radii, under the plain errors (``prefix=""``: ``rot_err``,
+    ``trans_err``) or those up to symmetry (``"sym_"``)."""
+    rot = np.array([float(r[prefix + "rot_err"]) for r in group])
+    trans = np.array(
+        [float(r[prefix + "trans_err"]) / max(float(r.get("radius", 1.0)), 1e-12) for r in group]
+    )
     return (rot < deg) & (trans < dist)
 
 
@@ -77,9 +88,9 @@ def relative_recalls(group: list[dict], symmetric: bool = False) -> dict[str, fl
     (``sym_rot_err``, ``sym_trans_err``)."""
     out = {}
     for deg, dist in RELATIVE_RECALLS:
-        right = _within(group, "", deg, dist)
+        right = within(group, "", deg, dist)
         if symmetric:
-            right |= _within(group, "sym_", deg, dist)
+            right |= within(group, "sym_", deg, dist)
         out[f"recall_{deg:g}deg_{dist:g}r{'_sym' if symmetric else ''}"] = float(np.mean(right))
     return out
 
@@ -166,6 +177,7 @@ def evaluate_pair(
     matching counts where the method matches points and the truth is known."""
     pose, baseline, models = pose or PoseConfig(), baseline or BaselineParams(), models or {}
     rows = []
+    maps = SelfMaps(pair.shape) if pair.shape is not None else None  # once for all methods
     for method in check_methods(methods):
         t0 = time.perf_counter()
         try:
@@ -193,10 +205,8 @@ def evaluate_pair(
             "pose": np.asarray(pair.pose).ravel().tolist(),
             **quality,
         }
-        if pair.shape is not None:
-            row["sym_rot_err"], row["sym_trans_err"] = symmetric_errors(
-                transform, pair.pose, pair.shape
-            )
+        if maps is not None:
+            row["sym_rot_err"], row["sym_trans_err"] = symmetric_errors(transform, pair.pose, maps)
         if matches is not None and len(matches):
             row["kc_inlier_ratio"] = inlier_ratio(pair, matches)
         if matches is not None and len(pair.corr):

@@ -101,43 +101,59 @@ def match_inliers(
 SYMMETRY_TOL = 0.01
 
 
-def nearest_symmetry(shape: np.ndarray, start: np.ndarray, iters: int = 40):
-    """The rigid self-map of ``shape`` nearest to ``start``: point-to-point ICP of one half of
-    the sample (even rows) onto the other (odd rows) from ``start``.
+class SelfMaps:
+    """The rigid self-maps of a complete shape: its sample split into two halves (even and odd
+    rows), the k-d tree of one and the sampling's spread, built once per shape and used for
+    every pose asked about it (``nearest``).
 
-    shape: (S, 3) samples of the complete surface, start: (4, 4) ->
-    (G (4, 4), excess): the mean distance from G's moved half to the other half, minus the
-    identity's (the sampling's spread), in radii of the shape. A true symmetry has excess ~ 0.
+    shape: (S, 3) samples of the complete surface.
     """
-    shape = np.asarray(shape, dtype=np.float64)
-    a, b = shape[0::2], shape[1::2]
-    if len(a) < 3 or len(b) < 3:
-        raise ValueError(f"a symmetry needs at least 6 shape points, got {len(shape)}")
-    tree = cKDTree(b)
-    g = np.asarray(start, dtype=np.float64)
-    for _ in range(iters):
-        _, j = tree.query(apply_transform(a, g))
-        new = kabsch(a, b[j])
-        done = np.abs(new - g).max() < 1e-7
-        g = new
-        if done:
-            break
-    spread = tree.query(a)[0].mean()
-    reach = tree.query(apply_transform(a, g))[0].mean()
-    return g, float((reach - spread) / max(object_radius(shape), 1e-12))
+
+    def __init__(self, shape: np.ndarray):
+        shape = np.asarray(shape, dtype=np.float64)
+        self.a, self.b = shape[0::2], shape[1::2]
+        if len(self.a) < 3 or len(self.b) < 3:
+            raise ValueError(f"a symmetry needs at least 6 shape points, got {len(shape)}")
+        self.tree = cKDTree(self.b)
+        self.spread = self.tree.query(self.a)[0].mean()
+        self.radius = max(object_radius(shape), 1e-12)
+
+    def nearest(self, start: np.ndarray, iters: int = 40) -> tuple[np.ndarray, float]:
+        """The self-map nearest to (4, 4) ``start``: point-to-point ICP of one half onto the
+        other from ``start`` -> (G (4, 4), excess): the mean distance from G's moved half to
+        the other half, minus the identity's (the spread), in radii of the shape. A true
+        symmetry has excess ~ 0."""
+        g = np.asarray(start, dtype=np.float64)
+        for _ in range(iters):
+            _, j = self.tree.query(apply_transform(self.a, g))
+            new = kabsch(self.a, self.b[j])
+            done = np.abs(new - g).max() < 1e-7
+            g = new
+            if done:
+                break
+        reach = self.tree.query(apply_transform(self.a, g))[0].mean()
+        return g, float((reach - self.spread) / self.radius)
+
+
+def nearest_symmetry(shape: np.ndarray, start: np.ndarray, iters: int = 40):
+    """The rigid self-map of ``shape`` (S, 3) nearest to ``start`` (4, 4): ``SelfMaps.nearest``
+    -> (G (4, 4), excess)."""
+    return SelfMaps(shape).nearest(start, iters)
 
 
 def symmetric_errors(
-    pred: np.ndarray, gt: np.ndarray, shape: np.ndarray, tol: float = SYMMETRY_TOL
+    pred: np.ndarray, gt: np.ndarray, shape: np.ndarray | SelfMaps, tol: float = SYMMETRY_TOL
 ) -> tuple[float, float]:
     """The rotation (degrees) and translation errors of ``pred`` (4, 4) against the nearest
     right pose up to the symmetries of ``shape`` (S, 3), the complete object in the source's
-    frame: gt @ G, where G is the ``nearest_symmetry`` of the error inv(gt) @ pred when its
-    excess is at most ``tol``, when that twin is nearer in rotation; else the plain errors
+    frame, or of its ``SelfMaps`` (built once for many poses): gt @ G, where G is the nearest
+    self-map to the error inv(gt) @ pred when its excess is at most ``tol``, when that twin is
+    nearer in rotation; else the plain errors
     (gt itself is always right). The rotation error is never above the plain one."""
     pred, gt = np.asarray(pred, np.float64), np.asarray(gt, np.float64)
     rot, trans = pair_errors(pred[None], gt[None])
-    g, excess = nearest_symmetry(shape, invert_transform(gt) @ pred)
+    maps = shape if isinstance(shape, SelfMaps) else SelfMaps(shape)
+    g, excess = maps.nearest(invert_transform(gt) @ pred)
     if excess <= tol:
         s_rot, s_trans = pair_errors(pred[None], (gt @ g)[None])
         if s_rot[0] < rot[0]:

@@ -4,6 +4,7 @@ from scipy.spatial.transform import Rotation
 
 from rocnet.geometry import make_transform
 from rocnet.metrics import (
+    SelfMaps,
     matching_metrics,
     nearest_symmetry,
     pair_errors,
@@ -84,6 +85,10 @@ def test_a_symmetric_twin_is_right_up_to_symmetry_and_only_for_a_symmetric_shape
     assert rot[0] > 179  # the plain metric counts the twin as wrong
     s_rot, s_trans = symmetric_errors(gt @ half_turn, gt, box)
     assert s_rot < 1.0 and s_trans < 0.01
+    # the shape's self-maps built once (as the evaluator does per pair) answer alike
+    maps = SelfMaps(box)
+    assert symmetric_errors(gt @ half_turn, gt, maps) == (s_rot, s_trans)
+    assert symmetric_errors(gt, gt, maps)[0] < 1e-3
     # A knob on one corner breaks the symmetry: the same pose is then wrong either way.
     knobbed = box_surface(rng, knob=True)
     s_rot, _ = symmetric_errors(gt @ half_turn, gt, knobbed)
