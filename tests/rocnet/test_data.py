@@ -1,5 +1,6 @@
-"""The training reader's target turns (TrainConfig.turn_deg): the matches stay true, the pose
-follows, and the turns repeat for a seed."""
+"""The training reader's augmentations: target turns (TrainConfig.turn_deg) and later-pass pairs
+(TrainConfig.later_pass_share). The matches stay true, the pose follows, and the draws repeat for
+a seed. And the whole object that synthetic pairs carry."""
 
 import itertools
 
