@@ -135,12 +135,6 @@ class SelfMaps:
         return g, float((reach - self.spread) / self.radius)
 
 
-def nearest_symmetry(shape: np.ndarray, start: np.ndarray, iters: int = 40):
-    """The rigid self-map of ``shape`` (S, 3) nearest to ``start`` (4, 4): ``SelfMaps.nearest``
-    -> (G (4, 4), excess)."""
-    return SelfMaps(shape).nearest(start, iters)
-
-
 def symmetric_errors(
     pred: np.ndarray, gt: np.ndarray, shape: np.ndarray | SelfMaps, tol: float = SYMMETRY_TOL
 ) -> tuple[float, float]:
@@ -148,8 +142,8 @@ def symmetric_errors(
     right pose up to the symmetries of ``shape`` (S, 3), the complete object in the source's
     frame, or of its ``SelfMaps`` (built once for many poses): gt @ G, where G is the nearest
     self-map to the error inv(gt) @ pred when its excess is at most ``tol``, when that twin is
-    nearer in rotation; else the plain errors
-    (gt itself is always right). The rotation error is never above the plain one."""
+    nearer in rotation; else the plain errors (gt itself is always right). The rotation error
+    is never above the plain one."""
     pred, gt = np.asarray(pred, np.float64), np.asarray(gt, np.float64)
     rot, trans = pair_errors(pred[None], gt[None])
     maps = shape if isinstance(shape, SelfMaps) else SelfMaps(shape)

@@ -6,7 +6,6 @@ from rocnet.geometry import make_transform
 from rocnet.metrics import (
     SelfMaps,
     matching_metrics,
-    nearest_symmetry,
     pair_errors,
     registration_metrics,
     symmetric_errors,
@@ -100,6 +99,6 @@ def test_a_symmetric_twin_is_right_up_to_symmetry_and_only_for_a_symmetric_shape
     assert rot[0] - 1.0 < s_rot <= rot[0]
 
 
-def test_nearest_symmetry_needs_a_shape():
+def test_self_maps_need_a_shape():
     with pytest.raises(ValueError, match="at least 6 shape points"):
-        nearest_symmetry(np.zeros((4, 3)), np.eye(4))
+        SelfMaps(np.zeros((4, 3)))
