@@ -1,9 +1,14 @@
-"""The embedded default dataset: CAD-like shapes generated from Open3D primitives.
+"""The embedded default dataset: shapes generated from a recipe per category, in two families.
 
-A category is a fixed recipe of 2 to 5 primitives (box, cylinder, cone, torus, sphere, arrow,
-capsule-like cylinders, platonic solids) with base sizes and placements; each instance jitters
-sizes, placements and part orientations. A shape is deterministic from (category, seed), sampled
-on its surface by area and scaled into the unit sphere as ModelNet40 objects are.
+- ``primitives`` (the default): CAD-like shapes. A category is a fixed recipe of 2 to 5 Open3D
+  primitives (box, cylinder, cone, torus, sphere, arrow, platonic solids) with base sizes and
+  placements; each instance jitters sizes, placements and part orientations.
+- ``organic``: detailed, asymmetric shapes, nearer to real scanned objects (statues, animals,
+  stones) than primitives are. A category is an ellipsoid with 3 to 7 lobes (ears, limbs,
+  heads); each instance jitters them and adds its own bumps at three scales.
+
+A shape is deterministic from (family, category, seed), sampled on its surface by area and
+scaled into the unit sphere as ModelNet40 objects are.
 """
 
 from __future__ import annotations
@@ -17,7 +22,8 @@ from scipy.spatial.transform import Rotation
 from rocnet.geometry import sample_surface
 
 PRIMITIVES = ("box", "cylinder", "cone", "torus", "sphere", "arrow", "tetrahedron", "octahedron")
-NUM_CATEGORIES = 24
+NUM_CATEGORIES = 24  # per family
+FAMILIES = ("primitives", "organic")
 
 
 @dataclass(frozen=True)
@@ -68,10 +74,17 @@ def category_recipe(category: int) -> list[tuple[str, np.ndarray, np.ndarray, np
     return parts
 
 
-def make_shape(category: int, seed: int, num_points: int = 2048) -> Shape:
-    """One instance of ``category``: its recipe jittered by ``seed``, sampled on the surface."""
+def make_shape(
+    category: int, seed: int, num_points: int = 2048, family: str = "primitives"
+) -> Shape:
+    """One instance of ``family``'s ``category``: its recipe jittered by ``seed``, sampled on
+    the surface."""
     if not 0 <= category < NUM_CATEGORIES:
         raise ValueError(f"category must be in [0, {NUM_CATEGORIES}), got {category}")
+    if family not in FAMILIES:
+        raise ValueError(f"family: unknown {family!r}; known: {', '.join(FAMILIES)}")
+    if family == "organic":
+        return _organic_shape(category, seed, num_points)
     rng = np.random.default_rng([category, seed])
     vertices, triangles, offset = [], [], 0
     for kind, size, centre, rotvec in category_recipe(category):
@@ -83,6 +96,58 @@ def make_shape(category: int, seed: int, num_points: int = 2048) -> Shape:
         triangles.append(f + offset)
         offset += len(v)
     points = sample_surface(np.concatenate(vertices), np.concatenate(triangles), num_points, rng)
-    points -= points.mean(0)
-    points /= np.linalg.norm(points, axis=1).max()
-    return Shape(points=points, category=category, name=f"gen{category:02d}", seed=seed)
+    return Shape(_unit(points), category=category, name=f"gen{category:02d}", seed=seed)
+
+
+def _unit(points: np.ndarray) -> np.ndarray:
+    """(P, 3) centred and scaled into the unit sphere."""
+    points = points - points.mean(0)
+    return points / np.linalg.norm(points, axis=1).max()
+
+
+def organic_recipe(category: int) -> tuple[np.ndarray, list[tuple[np.ndarray, float, float]]]:
+    """The category's body: ellipsoid semi-axes (3,) and its lobes, each (unit direction (3,),
+    height, width); a lobe raises the surface by height * exp((cos(angle to it) - 1) / width)."""
+    rng = np.random.default_rng(20_011 + category)
+    axes = rng.uniform(0.5, 1.0, size=3)
+    lobes = []
+    for _ in range(int(rng.integers(3, 8))):
+        d = rng.normal(size=3)
+        lobes.append((d / np.linalg.norm(d), rng.uniform(0.3, 1.0), rng.uniform(0.02, 0.2)))
+    return axes, lobes
+
+
+_SPHERE = None  # the unit icosphere, 10,242 vertices and 20,480 faces, made once
+
+
+def _icosphere() -> tuple[np.ndarray, np.ndarray]:
+    global _SPHERE
+    if _SPHERE is None:
+        mesh = o3d.geometry.TriangleMesh.create_icosahedron(1.0).subdivide_midpoint(5)
+        v = np.asarray(mesh.vertices)
+        _SPHERE = (v / np.linalg.norm(v, axis=1, keepdims=True), np.asarray(mesh.triangles))
+    return _SPHERE
+
+
+def _organic_shape(category: int, seed: int, num_points: int) -> Shape:
+    """A star-shaped surface r(u) u over the unit sphere's directions u: the category's lobes,
+    jittered, on its ellipsoid, with bumps at three scales of the instance's own (sums of six
+    plane waves each, 3 to 12 cycles around, heights 0.08 to 0.025). The radius is kept above
+    0.3, so the surface never crosses itself."""
+    rng = np.random.default_rng([category, seed, 1])
+    u, triangles = _icosphere()
+    axes, lobes = organic_recipe(category)
+    r = np.ones(len(u))
+    for d, height, width in lobes:
+        d = d + rng.normal(scale=0.15, size=3)
+        d /= np.linalg.norm(d)
+        r += (
+            height * rng.uniform(0.75, 1.3) * np.exp((u @ d - 1) / (width * rng.uniform(0.75, 1.3)))
+        )
+    for cycles, height in ((3.0, 0.08), (6.0, 0.05), (12.0, 0.025)):
+        waves = rng.normal(size=(6, 3))
+        phase = rng.uniform(0, 2 * np.pi, size=6)
+        r += height * np.sin(cycles * (u @ waves.T) + phase).sum(1) / np.sqrt(6)
+    vertices = u * np.maximum(r, 0.3)[:, None] * axes * rng.uniform(0.85, 1.15, size=3)
+    points = sample_surface(vertices, triangles, num_points, rng)
+    return Shape(_unit(points), category=category, name=f"org{category:02d}", seed=seed)

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-from datagen.shapes import NUM_CATEGORIES, make_shape
+from datagen.shapes import FAMILIES, NUM_CATEGORIES, make_shape
 from rocnet.geometry import make_transform
 from rocnet.io import SUPPORTED, read_points
 
@@ -64,19 +64,25 @@ def rotational_symmetry(points: np.ndarray, tol: float = 0.01) -> bool:
     return False
 
 
-def load_generated(count: int, seed: int = 0, num_points: int = 4096) -> tuple[list, Skipped]:
-    """``count`` generated shapes, cycling through the categories; deterministic from seed."""
-    return generated_shapes(range(count), seed, num_points), []
+def load_generated(
+    count: int, seed: int = 0, num_points: int = 4096, family: str = "primitives"
+) -> tuple[list, Skipped]:
+    """``count`` generated shapes of ``family``, cycling through its categories; deterministic
+    from seed."""
+    return generated_shapes(range(count), seed, num_points, family), []
 
 
-def generated_shapes(indices: range, seed: int = 0, num_points: int = 4096) -> list[SourceShape]:
-    """Generated shapes ``indices`` of the source ``seed``: shape i is the same whichever range
-    makes it, so chunks made apart (datagen's Ray tasks) join into ``load_generated``'s list."""
+def generated_shapes(
+    indices: range, seed: int = 0, num_points: int = 4096, family: str = "primitives"
+) -> list[SourceShape]:
+    """Generated shapes ``indices`` of the source (``family``, ``seed``): shape i is the same
+    whichever range makes it, so chunks made apart (datagen's Ray tasks) join into
+    ``load_generated``'s list."""
     shapes = []
     for i in indices:
         category = i % NUM_CATEGORIES
         shape_seed = seed * 1_000_003 + i
-        s = make_shape(category, shape_seed, num_points)
+        s = make_shape(category, shape_seed, num_points, family)
         tags = ["symmetric"] if rotational_symmetry(s.points[:1024], tol=0.02) else []
         shapes.append(
             SourceShape(
@@ -218,14 +224,27 @@ class SourceConfig:
     unseen_categories: bool = False  # DCP / PRNet: train on labels 0-19, test on 20-39
     count: int = 240  # generated shapes
     seed: int = 0  # generated shapes
+    family: str = "primitives"  # generated shapes: primitives or organic (datagen/shapes.py)
     points: int = 4096  # generated shapes: surface samples each (virtual scans want 16,384)
+
+    def __post_init__(self):
+        if self.family not in FAMILIES:
+            raise ValueError(
+                f"source.family: unknown {self.family!r}; known: {', '.join(FAMILIES)}"
+            )
 
 
 def load_shapes(cfg: SourceConfig) -> tuple[list[SourceShape], Skipped]:
     """The shapes ``cfg`` names (the test or train categories when ``unseen_categories``); no
     usable shape is a ValueError naming the source."""
     shapes, skipped = load_source(
-        cfg.kind, cfg.path, cfg.split, count=cfg.count, seed=cfg.seed, points=cfg.points
+        cfg.kind,
+        cfg.path,
+        cfg.split,
+        count=cfg.count,
+        seed=cfg.seed,
+        points=cfg.points,
+        family=cfg.family,
     )
     if cfg.unseen_categories:
         shapes = unseen_categories(shapes, cfg.split)
@@ -241,7 +260,10 @@ def load_source(kind: str, path: str | None = None, split: str = "train", **opti
         raise ValueError(f"--source: unknown kind {kind!r}; known: {', '.join(SOURCE_KINDS)}")
     if kind == "generated":
         return load_generated(
-            options.get("count", 240), options.get("seed", 0), options.get("points", 4096)
+            options.get("count", 240),
+            options.get("seed", 0),
+            options.get("points", 4096),
+            options.get("family", "primitives"),
         )
     if path is None or not Path(path).exists():
         raise ValueError(f"--source {kind}: path {path!r} does not exist")

@@ -39,9 +39,9 @@ SHAPES_PER_CHUNK = 256  # 256 generated shapes: about 3 s of one CPU, 12 MiB at 
 
 
 @ray.remote(max_retries=3, retry_exceptions=True)
-def _generated_chunk(indices: range, seed: int, points: int) -> list[SourceShape]:
+def _generated_chunk(indices: range, seed: int, points: int, family: str) -> list[SourceShape]:
     with threadpool_limits(1):
-        return generated_shapes(indices, seed, points)
+        return generated_shapes(indices, seed, points, family)
 
 
 def made_in_tasks(src: SourceConfig) -> bool:
@@ -60,7 +60,9 @@ def put_shapes(
         return [ray.put(shapes)], len(shapes)
     step = SHAPES_PER_CHUNK
     chunks = [
-        _generated_chunk.remote(range(a, min(a + step, src.count)), src.seed, src.points)
+        _generated_chunk.remote(
+            range(a, min(a + step, src.count)), src.seed, src.points, src.family
+        )
         for a in range(0, src.count, step)
     ]
     return chunks, src.count

@@ -106,6 +106,26 @@ def test_generated_shapes_made_in_ray_chunks_give_the_driver_made_shards(
     assert [s["sha256"] for s in chunked["shards"]] == [s["sha256"] for s in one["shards"]]
 
 
+def test_an_organic_source_makes_its_shapes_in_ray_chunks(local_ray, tmp_path, monkeypatch):
+    """``source.family: organic`` reaches the Ray tasks that make the shapes: the shards are of
+    organic shapes, and byte for byte those of the same shapes made by the driver."""
+    from pipelines import datagen, shard_tasks
+
+    monkeypatch.setattr(shard_tasks, "SHAPES_PER_CHUNK", 3)  # 4 shapes: chunks of 3 and 1
+    organic = SourceConfig(kind="generated", family="organic", count=4)
+    kw = dict(source=organic, protocols={"partial_noise": 1.0}, pairs_per_shape=1)
+    chunked = run(config(tmp_path / "chunks", **kw), progress=False)
+    shapes = {b["meta"][0]["shape"] for b in read_all(tmp_path / "chunks")}
+    assert len(shapes) == 4 and all(s.startswith("org") for s in shapes)
+    monkeypatch.setattr(datagen, "made_in_tasks", lambda src: False)
+    one = run(config(tmp_path / "one", **kw), progress=False)
+    assert [s["sha256"] for s in chunked["shards"]] == [s["sha256"] for s in one["shards"]]
+    plain = run(
+        config(tmp_path / "plain", **{**kw, "source": SourceConfig(count=4)}), progress=False
+    )
+    assert [s["sha256"] for s in plain["shards"]] != [s["sha256"] for s in one["shards"]]
+
+
 def test_a_worker_killed_while_writing_is_retried(local_ray, tmp_path):
     """Every shard task's first attempt writes half its shard and SIGKILLs its worker; the run
     completes with every shard, no partial or temporary file is left, and the bytes equal an

@@ -1,24 +1,54 @@
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from datagen.pairs import PROTOCOLS, ProtocolParams, make_pair
-from datagen.shapes import NUM_CATEGORIES, make_shape
+from datagen.shapes import FAMILIES, NUM_CATEGORIES, make_shape
 from rocnet.geometry import apply_transform, rotation_angle_deg
 
 
-def test_shapes_are_deterministic_and_inside_the_unit_sphere():
+@pytest.mark.parametrize("family", FAMILIES)
+def test_shapes_are_deterministic_and_inside_the_unit_sphere(family):
     for c in range(NUM_CATEGORIES):
-        a, b = make_shape(c, seed=5, num_points=512), make_shape(c, seed=5, num_points=512)
+        a, b = make_shape(c, 5, 512, family), make_shape(c, 5, 512, family)
         np.testing.assert_array_equal(a.points, b.points)
         r = np.linalg.norm(a.points, axis=1)
         assert r.max() == pytest.approx(1.0) and np.abs(a.points.mean(0)).max() < 1e-9
-    assert not np.allclose(make_shape(0, 1).points, make_shape(0, 2).points)
+    assert not np.allclose(make_shape(0, 1, family=family).points, make_shape(0, 2).points)
+    assert make_shape(3, 1, family=family).name[:3] == {"primitives": "gen"}.get(family, "org")
 
 
-def test_unknown_category_is_refused():
+def test_unknown_category_or_family_is_refused():
     with pytest.raises(ValueError, match="category"):
         make_shape(NUM_CATEGORIES, 0)
+    with pytest.raises(ValueError, match="family.*rocks.*organic"):
+        make_shape(0, 0, family="rocks")
+
+
+def fit_under_turns(points: np.ndarray, radius: float = 0.03) -> float:
+    """How well the shape fits itself turned by 10 to 180 degrees about a principal axis, at
+    best: the share of one half of its points within ``radius`` of the other half (two
+    independent samples) after the turn, over the same share unturned. 1 when a turn maps the
+    shape onto itself, as a vase's about its axis."""
+    half = len(points) // 2
+    a, b = points[:half] - points.mean(0), points[half:] - points.mean(0)
+    tree = cKDTree(b)
+    unturned = np.mean(tree.query(a)[0] < radius)
+    axes = np.linalg.eigh(a.T @ a)[1].T
+    turns = [Rotation.from_rotvec(x * np.radians(t)) for x in axes for t in (10, 20, 45, 90, 180)]
+    return max(np.mean(tree.query(a @ q.as_matrix().T)[0] < radius) for q in turns) / unturned
+
+
+def test_organic_shapes_have_no_symmetry_a_pose_could_hide_behind():
+    """Every turn of 10 degrees or more about a principal axis loses an organic shape at least
+    a tenth of its fit to itself, so the fit can tell a wrong pose from the right one; a vase
+    turned about its axis loses nothing."""
+    fits = [fit_under_turns(make_shape(c, 9, 8192, "organic").points) for c in range(24)]
+    assert max(fits) < 0.9
+    g = np.random.default_rng(0).uniform(size=(8192, 2)) * [2 * np.pi, 1]
+    vase = np.c_[np.cos(g[:, 0]), np.sin(g[:, 0]), g[:, 1] - 0.5]  # a cylinder's wall
+    assert fit_under_turns(vase) > 0.97
 
 
 def correspondence_error(pair):

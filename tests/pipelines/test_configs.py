@@ -54,10 +54,10 @@ def datagen_by_out(folder: str) -> dict[str, DatagenConfig]:
 
 
 def source_key(cfg: DatagenConfig) -> tuple:
-    """What identifies the shapes of a set: a generated source by its seed (shape i of seed s is
-    seeded s * 1,000,003 + i), a dataset by its path and split."""
+    """What identifies the shapes of a set: a generated source by its family and seed (shape i
+    of seed s is seeded s * 1,000,003 + i), a dataset by its path and split."""
     s = cfg.source
-    return ("generated", s.seed) if s.kind == "generated" else (s.kind, s.path, s.split)
+    return ("generated", s.family, s.seed) if s.kind == "generated" else (s.kind, s.path, s.split)
 
 
 def runs(folder: str) -> list[tuple[Path, list[str], list[str]]]:
@@ -94,7 +94,7 @@ def test_the_scan_suites_generated_shapes_are_in_no_training_set():
     assert seeds, "the suite draws generated shapes by seed"
     made = datagen_by_out("scans") | datagen_by_out("pretrained")
     trained = {source_key(made[s]) for f in RUN_FOLDERS for _, train, _ in runs(f) for s in train}
-    assert not {("generated", s) for s in seeds} & trained
+    assert not {("generated", "primitives", s) for s in seeds} & trained
 
 
 def test_a_config_with_an_unknown_key_is_refused_with_the_file_named(tmp_path):

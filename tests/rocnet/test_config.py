@@ -43,8 +43,10 @@ def test_nested_sections_and_dotted_overrides(tmp_path):
 def test_bad_configs_are_refused_with_the_reason(tmp_path, cls, text, message):
     path = tmp_path / "bad.yaml"
     path.write_text(text)
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError, match=message) as err:
         load_config(cls, path)
+    assert str(path) in str(err.value)  # the file is named, once
+    assert str(err.value).count(str(path)) == 1
 
 
 def test_bad_override_and_missing_file(tmp_path):
