@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The realistic validation suite of issue 14 and docs/model-card.md: one model against
 # FPFH + RANSAC (+ ICP) on the same pairs, per protocol, in one evaluator run each:
-#   - virtual scans of the ModelNet40 subset's test split and of unseen generated shapes,
+#   - virtual scans of the ModelNet40 subset's test split and of unseen generated shapes, of
+#     both families (primitive-built and, since session 18, organic: datagen/shapes.py),
 #   - low overlap with independent sampling, and partial + noise (the PRNet-style protocol),
 #   - the real bun000 <-> bun045 pair, both directions, 16 subsample and pose draws each.
 #   bash benchmarks/scan_suite.sh MODEL OUT_DIR [extra evaluate key=value ...]
@@ -19,6 +20,9 @@ rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/modelnet-
 rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/generated-scans" \
   --data virtual_scan --source generated source.count=32 source.seed=7 source.points=16384 \
   pairs=32 params.num_points=768 track=false "$@"
+rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/organic-scans" \
+  --data virtual_scan --source generated source.family=organic source.count=32 source.seed=17 \
+  source.points=16384 pairs=32 params.num_points=768 track=false "$@"
 rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/modelnet" \
   --data low_overlap_independent,partial_noise \
   --source modelnet_resampled "$data/modelnet40_normal_resampled_subset" source.split=test \

@@ -90,11 +90,15 @@ def test_no_validation_or_promotion_shape_is_a_training_shape(folder):
 
 def test_the_scan_suites_generated_shapes_are_in_no_training_set():
     suite = (ROOT / "benchmarks" / "scan_suite.sh").read_text()
-    seeds = {int(s) for s in re.findall(r"source\.seed=(\d+)", suite)}
-    assert seeds, "the suite draws generated shapes by seed"
+    drawn = {
+        ((re.search(r"source\.family=(\w+)", c) or ["", "primitives"])[1], int(m[1]))
+        for c in suite.split("rocnet evaluate")[1:]
+        if (m := re.search(r"source\.seed=(\d+)", c))
+    }
+    assert {f for f, _ in drawn} == {"primitives", "organic"}, "both families, by seed"
     made = datagen_by_out("scans") | datagen_by_out("pretrained")
     trained = {source_key(made[s]) for f in RUN_FOLDERS for _, train, _ in runs(f) for s in train}
-    assert not {("generated", "primitives", s) for s in seeds} & trained
+    assert not {("generated", f, s) for f, s in drawn} & trained
 
 
 def test_a_config_with_an_unknown_key_is_refused_with_the_file_named(tmp_path):
