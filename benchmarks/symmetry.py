@@ -1,7 +1,9 @@
 """How many of each method's misses are symmetric twins: from evaluator reports (``pairs.csv``
-with ``sym_rot_err``), per protocol and method, the pairs right within (5 deg, 0.05r), those
-right only up to the object's symmetry, and those wrong either way, with the plain rotation
-error of the twins (a half-turn twin is 180 degrees off).
+with ``sym_rot_err``), per protocol, shape family and method, the pairs right within
+(5 deg, 0.05r), those right only up to the object's symmetry, and those wrong either way, with
+the plain rotation error of the twins (a half-turn twin is 180 degrees off) and the median inlier
+ratio of the K_c matches (the evaluator's figure). The family is the generated shapes' (``primitives``: names ``gen``,
+``organic``: ``org``, datagen/shapes.py), ``-`` for dataset shapes.
 
     python benchmarks/symmetry.py runs/scans/eval-sym-large [more report folders ...]
 """
@@ -18,33 +20,37 @@ import numpy as np
 from rocnet.evaluation import RELATIVE_RECALLS, within
 
 DEG, DIST = RELATIVE_RECALLS[0]  # the recall's thresholds (degrees, share of the radius)
+FAMILIES = {"gen": "primitives", "org": "organic"}  # generated shapes' name prefixes
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("reports", type=Path, nargs="+", help="folders holding pairs.csv")
     args = ap.parse_args()
-    groups: dict[tuple[str, str, str], list[dict]] = defaultdict(list)
+    groups: dict[tuple[str, str, str, str], list[dict]] = defaultdict(list)
     for folder in args.reports:
         with open(folder / "pairs.csv") as f:
             for r in csv.DictReader(f):
                 if r["sym_rot_err"]:  # real scans have no whole object
-                    groups[folder.name, r["protocol"], r["method"]].append(r)
+                    family = FAMILIES.get(r["pair"][:3], "-")
+                    groups[folder.name, r["protocol"], family, r["method"]].append(r)
     print(
-        "| report | protocol | method | pairs | right | right up to symmetry only | wrong "
-        "| twins' plain R error, median (deg) |"
+        "| report | protocol | family | method | pairs | right | right up to symmetry only "
+        "| wrong | twins' plain R error, median (deg) | K_c inliers |"
     )
-    print("|---|---|---|---:|---:|---:|---:|---:|")
-    for (report, protocol, method), rows in sorted(groups.items()):
+    print("|---|---|---|---|---:|---:|---:|---:|---:|---:|")
+    for (report, protocol, family, method), rows in sorted(groups.items()):
         plain = within(rows, "", DEG, DIST)
         sym = within(rows, "sym_", DEG, DIST)
         twins = [
             float(r["rot_err"]) for r, p, s in zip(rows, plain, sym, strict=True) if s and not p
         ]
         median = f"{np.median(twins):.0f}" if twins else "-"
+        kc = [float(r["kc_inlier_ratio"]) for r in rows if r["kc_inlier_ratio"]]
         print(
-            f"| {report} | {protocol} | {method} | {len(rows)} | {sum(plain)} | {len(twins)} "
-            f"| {len(rows) - sum(plain) - len(twins)} | {median} |"
+            f"| {report} | {protocol} | {family} | {method} | {len(rows)} | {sum(plain)} "
+            f"| {len(twins)} | {len(rows) - sum(plain) - len(twins)} | {median} "
+            f"| {f'{np.median(kc):.2f}' if kc else '-'} |"
         )
 
 
