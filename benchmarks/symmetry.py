@@ -1,9 +1,10 @@
 """How many of each method's misses are symmetric twins: from evaluator reports (``pairs.csv``
 with ``sym_rot_err``), per protocol, shape family and method, the pairs right within
 (5 deg, 0.05r), those right only up to the object's symmetry, and those wrong either way, with
-the plain rotation error of the twins (a half-turn twin is 180 degrees off) and the median inlier
-ratio of the K_c matches (the evaluator's figure). The family is the generated shapes' (``primitives``: names ``gen``,
-``organic``: ``org``, datagen/shapes.py), ``-`` for dataset shapes.
+the plain rotation error of the twins (a half-turn twin is 180 degrees off) and the median
+inlier ratio of the K_c matches (the evaluator's figure). The family is the generated shapes'
+(``primitives``: names ``gen``, ``organic``: ``org``, datagen/shapes.py), ``-`` for dataset
+shapes.
 
     python benchmarks/symmetry.py runs/scans/eval-sym-large [more report folders ...]
 """
