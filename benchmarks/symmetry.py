@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import re
 from collections import defaultdict
 from pathlib import Path
 
@@ -24,6 +25,14 @@ DEG, DIST = RELATIVE_RECALLS[0]  # the recall's thresholds (degrees, share of th
 FAMILIES = {"gen": "primitives", "org": "organic"}  # generated shapes' name prefixes
 
 
+def shape_family(pair_id: str) -> str:
+    """The generated family of a pair's shape, from the shape name in its id (``gen07_s12``
+    or ``org07_s12``, whether first as in shard pairs or after the protocol as in generated
+    ones), or ``-``."""
+    names = (re.fullmatch(r"(gen|org)\d+_s\d+", part) for part in pair_id.split(":"))
+    return next((FAMILIES[m[1]] for m in names if m), "-")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("reports", type=Path, nargs="+", help="folders holding pairs.csv")
@@ -33,7 +42,7 @@ def main() -> None:
         with open(folder / "pairs.csv") as f:
             for r in csv.DictReader(f):
                 if r["sym_rot_err"]:  # real scans have no whole object
-                    family = FAMILIES.get(r["pair"][:3], "-")
+                    family = shape_family(r["pair"])
                     groups[folder.name, r["protocol"], family, r["method"]].append(r)
     print(
         "| report | protocol | family | method | pairs | right | right up to symmetry only "
