@@ -15,8 +15,11 @@ def test_shapes_are_deterministic_and_inside_the_unit_sphere(family):
         np.testing.assert_array_equal(a.points, b.points)
         r = np.linalg.norm(a.points, axis=1)
         assert r.max() == pytest.approx(1.0) and np.abs(a.points.mean(0)).max() < 1e-9
-    assert not np.allclose(make_shape(0, 1, family=family).points, make_shape(0, 2).points)
-    assert make_shape(3, 1, family=family).name[:3] == {"primitives": "gen"}.get(family, "org")
+    one, two = make_shape(0, 1, family=family), make_shape(0, 2, family=family)
+    assert not np.allclose(one.points, two.points)
+    assert one.name == {"primitives": "gen00", "organic": "org00"}[family]
+    if family != "primitives":  # the same category and seed in another family: another shape
+        assert not np.allclose(one.points, make_shape(0, 1).points)
 
 
 def test_unknown_category_or_family_is_refused():
