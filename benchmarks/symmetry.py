@@ -19,18 +19,20 @@ from pathlib import Path
 
 import numpy as np
 
+from datagen.shapes import FAMILIES
 from rocnet.evaluation import RELATIVE_RECALLS, within
 
 DEG, DIST = RELATIVE_RECALLS[0]  # the recall's thresholds (degrees, share of the radius)
-FAMILIES = {"gen": "primitives", "org": "organic"}  # generated shapes' name prefixes
+BY_PREFIX = {prefix: family for family, prefix in FAMILIES.items()}
+NAME = re.compile(rf"({'|'.join(BY_PREFIX)})\d+_s\d+")  # a generated shape: gen07_s12
 
 
 def shape_family(pair_id: str) -> str:
     """The generated family of a pair's shape, from the shape name in its id (``gen07_s12``
     or ``org07_s12``, whether first as in shard pairs or after the protocol as in generated
     ones), or ``-``."""
-    names = (re.fullmatch(r"(gen|org)\d+_s\d+", part) for part in pair_id.split(":"))
-    return next((FAMILIES[m[1]] for m in names if m), "-")
+    names = (NAME.fullmatch(part) for part in pair_id.split(":"))
+    return next((BY_PREFIX[m[1]] for m in names if m), "-")
 
 
 def main() -> None:

@@ -13,6 +13,7 @@ scaled into the unit sphere as ModelNet40 objects are.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,7 +24,7 @@ from rocnet.geometry import sample_surface
 
 PRIMITIVES = ("box", "cylinder", "cone", "torus", "sphere", "arrow", "tetrahedron", "octahedron")
 NUM_CATEGORIES = 24  # per family
-FAMILIES = ("primitives", "organic")
+FAMILIES = {"primitives": "gen", "organic": "org"}  # family -> its shapes' name prefix
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,9 @@ def make_shape(
         triangles.append(f + offset)
         offset += len(v)
     points = sample_surface(np.concatenate(vertices), np.concatenate(triangles), num_points, rng)
-    return Shape(_unit(points), category=category, name=f"gen{category:02d}", seed=seed)
+    return Shape(
+        _unit(points), category=category, name=f"{FAMILIES['primitives']}{category:02d}", seed=seed
+    )
 
 
 def _unit(points: np.ndarray) -> np.ndarray:
@@ -117,16 +120,12 @@ def organic_recipe(category: int) -> tuple[np.ndarray, list[tuple[np.ndarray, fl
     return axes, lobes
 
 
-_SPHERE = None  # the unit icosphere, 10,242 vertices and 20,480 faces, made once
-
-
+@functools.cache
 def _icosphere() -> tuple[np.ndarray, np.ndarray]:
-    global _SPHERE
-    if _SPHERE is None:
-        mesh = o3d.geometry.TriangleMesh.create_icosahedron(1.0).subdivide_midpoint(5)
-        v = np.asarray(mesh.vertices)
-        _SPHERE = (v / np.linalg.norm(v, axis=1, keepdims=True), np.asarray(mesh.triangles))
-    return _SPHERE
+    """The unit icosphere, made once: vertices (10,242, 3) and triangles (20,480, 3)."""
+    mesh = o3d.geometry.TriangleMesh.create_icosahedron(1.0).subdivide_midpoint(5)
+    v = np.asarray(mesh.vertices)
+    return v / np.linalg.norm(v, axis=1, keepdims=True), np.asarray(mesh.triangles)
 
 
 def _organic_shape(category: int, seed: int, num_points: int) -> Shape:
@@ -150,4 +149,6 @@ def _organic_shape(category: int, seed: int, num_points: int) -> Shape:
         r += height * np.sin(cycles * (u @ waves.T) + phase).sum(1) / np.sqrt(6)
     vertices = u * np.maximum(r, 0.3)[:, None] * axes * rng.uniform(0.85, 1.15, size=3)
     points = sample_surface(vertices, triangles, num_points, rng)
-    return Shape(_unit(points), category=category, name=f"org{category:02d}", seed=seed)
+    return Shape(
+        _unit(points), category=category, name=f"{FAMILIES['organic']}{category:02d}", seed=seed
+    )

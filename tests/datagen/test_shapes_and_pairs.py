@@ -8,7 +8,7 @@ from datagen.shapes import FAMILIES, NUM_CATEGORIES, make_shape
 from rocnet.geometry import apply_transform, rotation_angle_deg
 
 
-@pytest.mark.parametrize("family", FAMILIES)
+@pytest.mark.parametrize("family", list(FAMILIES))
 def test_shapes_are_deterministic_and_inside_the_unit_sphere(family):
     for c in range(NUM_CATEGORIES):
         a, b = make_shape(c, 5, 512, family), make_shape(c, 5, 512, family)
