@@ -6,6 +6,9 @@
 - ``organic``: detailed, asymmetric shapes, nearer to real scanned objects (statues, animals,
   stones) than primitives are. A category is an ellipsoid with 3 to 7 lobes (ears, limbs,
   heads); each instance jitters them and adds its own bumps at three scales.
+- ``sculpted``: organic bodies with what they lack: flat faces beside the curved ones (1 to 3
+  plane cuts, as a statue's base), thin parts (1 to 3 rods, as limbs, tails and staffs) and a
+  hole (a handle, in half the categories).
 
 A shape is deterministic from (family, category, seed), sampled on its surface by area and
 scaled into the unit sphere as ModelNet40 objects are.
@@ -24,7 +27,11 @@ from rocnet.geometry import sample_surface
 
 PRIMITIVES = ("box", "cylinder", "cone", "torus", "sphere", "arrow", "tetrahedron", "octahedron")
 NUM_CATEGORIES = 24  # per family
-FAMILIES = {"primitives": "gen", "organic": "org"}  # family -> its shapes' name prefix
+FAMILIES = {
+    "primitives": "gen",
+    "organic": "org",
+    "sculpted": "scu",
+}  # family -> its shapes' name prefix
 
 
 @dataclass(frozen=True)
@@ -86,6 +93,8 @@ def make_shape(
         raise ValueError(f"family: unknown {family!r}; known: {', '.join(FAMILIES)}")
     if family == "organic":
         return _organic_shape(category, seed, num_points)
+    if family == "sculpted":
+        return _sculpted_shape(category, seed, num_points)
     rng = np.random.default_rng([category, seed])
     vertices, triangles, offset = [], [], 0
     for kind, size, centre, rotvec in category_recipe(category):
@@ -108,10 +117,13 @@ def _unit(points: np.ndarray) -> np.ndarray:
     return points / np.linalg.norm(points, axis=1).max()
 
 
-def organic_recipe(category: int) -> tuple[np.ndarray, list[tuple[np.ndarray, float, float]]]:
+def organic_recipe(
+    category: int, base: int = 20_011
+) -> tuple[np.ndarray, list[tuple[np.ndarray, float, float]]]:
     """The category's body: ellipsoid semi-axes (3,) and its lobes, each (unit direction (3,),
-    height, width); a lobe raises the surface by height * exp((cos(angle to it) - 1) / width)."""
-    rng = np.random.default_rng(20_011 + category)
+    height, width); a lobe raises the surface by height * exp((cos(angle to it) - 1) / width).
+    ``base`` seeds the family's recipes."""
+    rng = np.random.default_rng(base + category)
     axes = rng.uniform(0.5, 1.0, size=3)
     lobes = []
     for _ in range(int(rng.integers(3, 8))):
@@ -128,16 +140,15 @@ def _icosphere() -> tuple[np.ndarray, np.ndarray]:
     return v / np.linalg.norm(v, axis=1, keepdims=True), np.asarray(mesh.triangles)
 
 
-def _organic_shape(category: int, seed: int, num_points: int) -> Shape:
-    """A star-shaped surface r(u) u over the unit sphere's directions u: the category's lobes,
-    jittered, on its ellipsoid, with bumps at three scales of the instance's own (sums of six
-    plane waves each, 3 to 12 cycles around, heights 0.08 to 0.025). The radius is kept above
-    0.3, so the surface never crosses itself."""
-    rng = np.random.default_rng([category, seed, 1])
-    u, triangles = _icosphere()
-    axes, lobes = organic_recipe(category)
+def _organic_radius(
+    u: np.ndarray, recipe: tuple[np.ndarray, list], rng: np.random.Generator
+) -> np.ndarray:
+    """The radius r(u) (V,) of a star-shaped surface r(u) u over directions u (V, 3): the
+    recipe's lobes, jittered, with bumps at three scales of the instance's own (sums of six plane
+    waves each, 3 to 12 cycles around, heights 0.08 to 0.025), kept above 0.3 so the surface
+    never crosses itself."""
     r = np.ones(len(u))
-    for d, height, width in lobes:
+    for d, height, width in recipe[1]:
         d = d + rng.normal(scale=0.15, size=3)
         d /= np.linalg.norm(d)
         r += (
@@ -147,8 +158,100 @@ def _organic_shape(category: int, seed: int, num_points: int) -> Shape:
         waves = rng.normal(size=(6, 3))
         phase = rng.uniform(0, 2 * np.pi, size=6)
         r += height * np.sin(cycles * (u @ waves.T) + phase).sum(1) / np.sqrt(6)
-    vertices = u * np.maximum(r, 0.3)[:, None] * axes * rng.uniform(0.85, 1.15, size=3)
+    return np.maximum(r, 0.3)
+
+
+def _organic_shape(category: int, seed: int, num_points: int) -> Shape:
+    """The category's ellipsoid and lobes with the instance's bumps (``_organic_radius``),
+    stretched by the ellipsoid's axes, jittered."""
+    rng = np.random.default_rng([category, seed, 1])
+    u, triangles = _icosphere()
+    recipe = organic_recipe(category)
+    vertices = u * _organic_radius(u, recipe, rng)[:, None] * recipe[0]
+    vertices = vertices * rng.uniform(0.85, 1.15, size=3)
     points = sample_surface(vertices, triangles, num_points, rng)
     return Shape(
         _unit(points), category=category, name=f"{FAMILIES['organic']}{category:02d}", seed=seed
+    )
+
+
+def sculpted_recipe(category: int) -> dict:
+    """The category's organic body (``organic_recipe``, its own seeds) and what is added to it:
+    ``cuts``, each (unit normal (3,), depth as a share of the body's radius along it or of its
+    median radius, the less), flat faces where the body is cut by a plane; ``rods``, each (unit
+    direction (3,), length, radius), thin cylinders out of the surface; ``handle``: (unit
+    direction (3,), ring radius, tube radius), a torus half sunk in the surface, or None."""
+    rng = np.random.default_rng(30_013 + category)
+
+    def unit():
+        d = rng.normal(size=3)
+        return d / np.linalg.norm(d)
+
+    cuts = [(unit(), rng.uniform(0.4, 0.75)) for _ in range(int(rng.integers(1, 4)))]
+    rods = [
+        (unit(), rng.uniform(0.5, 1.0), rng.uniform(0.05, 0.1))
+        for _ in range(int(rng.integers(1, 4)))
+    ]
+    handle = (unit(), rng.uniform(0.3, 0.5), rng.uniform(0.07, 0.12)) if category % 2 else None
+    return {
+        "body": organic_recipe(category, base=30_011),
+        "cuts": cuts,
+        "rods": rods,
+        "handle": handle,
+    }
+
+
+def _sculpted_shape(category: int, seed: int, num_points: int) -> Shape:
+    """The category's body as ``_organic_shape`` makes it, cut flat by its planes (a star-shaped
+    surface stays one where r(u) <= depth / (u . n)), with its rods and handle, each jittered,
+    rooted on the cut surface."""
+    rng = np.random.default_rng([category, seed, 2])
+    recipe = sculpted_recipe(category)
+    u, triangles = _icosphere()
+    axes = recipe["body"][0] * rng.uniform(0.85, 1.15, size=3)
+    r = _organic_radius(u, recipe["body"], rng)
+    for n, depth in recipe["cuts"]:
+        n = n + rng.normal(scale=0.1, size=3)
+        n /= np.linalg.norm(n)
+        plane = depth * rng.uniform(0.9, 1.1) * min(np.median(r), r[np.argmax(u @ n)])
+        facing = u @ n > 1e-6
+        r[facing] = np.minimum(r[facing], plane / (u[facing] @ n))
+    body = u * r[:, None] * axes
+    vertices, faces = [body], [triangles]
+
+    def rooted(mesh, d):
+        """``mesh`` (its axis z) turned to point along d, from the body's surface there."""
+        z = np.array([0.0, 0.0, 1.0])
+        turn = Rotation.align_vectors(d[None], z[None])[0].as_matrix()
+        root = body[np.argmax(u @ d)]
+        return np.asarray(mesh.vertices) @ turn.T + root, np.asarray(mesh.triangles)
+
+    g = o3d.geometry.TriangleMesh
+    for d, length, radius in recipe["rods"]:
+        d = d + rng.normal(scale=0.15, size=3)
+        d /= np.linalg.norm(d)
+        length *= rng.uniform(0.8, 1.25)
+        rod = g.create_cylinder(radius=radius * rng.uniform(0.8, 1.25), height=length)
+        rod.translate([0.0, 0.0, length / 2 - 0.05])  # from just under the surface outwards
+        vertices_rod, faces_rod = rooted(rod, d)
+        vertices.append(vertices_rod)
+        faces.append(faces_rod)
+    if recipe["handle"] is not None:
+        d, ring, tube = recipe["handle"]
+        d = d + rng.normal(scale=0.15, size=3)
+        d /= np.linalg.norm(d)
+        torus = g.create_torus(torus_radius=ring * rng.uniform(0.85, 1.15), tube_radius=tube)
+        torus.rotate(Rotation.from_rotvec([np.pi / 2, 0, 0]).as_matrix(), center=np.zeros(3))
+        vertices_handle, faces_handle = rooted(torus, d)
+        vertices.append(vertices_handle)
+        faces.append(faces_handle)
+    offsets = np.cumsum([0] + [len(v) for v in vertices[:-1]])
+    points = sample_surface(
+        np.concatenate(vertices),
+        np.concatenate([f + o for f, o in zip(faces, offsets, strict=True)]),
+        num_points,
+        rng,
+    )
+    return Shape(
+        _unit(points), category=category, name=f"{FAMILIES['sculpted']}{category:02d}", seed=seed
     )

@@ -1,4 +1,5 @@
 import numpy as np
+import open3d as o3d
 import pytest
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
@@ -17,7 +18,7 @@ def test_shapes_are_deterministic_and_inside_the_unit_sphere(family):
         assert r.max() == pytest.approx(1.0) and np.abs(a.points.mean(0)).max() < 1e-9
     one, two = make_shape(0, 1, family=family), make_shape(0, 2, family=family)
     assert not np.allclose(one.points, two.points)
-    assert one.name == {"primitives": "gen00", "organic": "org00"}[family]
+    assert one.name == {"primitives": "gen00", "organic": "org00", "sculpted": "scu00"}[family]
     if family != "primitives":  # the same category and seed in another family: another shape
         assert not np.allclose(one.points, make_shape(0, 1).points)
 
@@ -43,15 +44,32 @@ def fit_under_turns(points: np.ndarray, radius: float = 0.03) -> float:
     return max(np.mean(tree.query(a @ q.as_matrix().T)[0] < radius) for q in turns) / unturned
 
 
-def test_organic_shapes_have_no_symmetry_a_pose_could_hide_behind():
-    """Every turn of 10 degrees or more about a principal axis loses an organic shape at least
-    a tenth of its fit to itself, so the fit can tell a wrong pose from the right one; a vase
-    turned about its axis loses nothing."""
-    fits = [fit_under_turns(make_shape(c, 9, 8192, "organic").points) for c in range(24)]
+@pytest.mark.parametrize("family", ["organic", "sculpted"])
+def test_organic_shapes_have_no_symmetry_a_pose_could_hide_behind(family):
+    """Every turn of 10 degrees or more about a principal axis loses an organic or sculpted
+    shape at least a tenth of its fit to itself, so the fit can tell a wrong pose from the right
+    one; a vase turned about its axis loses nothing."""
+    fits = [fit_under_turns(make_shape(c, 9, 8192, family).points) for c in range(24)]
     assert max(fits) < 0.9
     g = np.random.default_rng(0).uniform(size=(8192, 2)) * [2 * np.pi, 1]
     vase = np.c_[np.cos(g[:, 0]), np.sin(g[:, 0]), g[:, 1] - 0.5]  # a cylinder's wall
     assert fit_under_turns(vase) > 0.97
+
+
+def largest_plane_share(points: np.ndarray) -> float:
+    """The share of the points within 0.005 of the plane that holds the most of them (Open3D's
+    RANSAC plane fit, run to its iteration cap)."""
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    _, on_plane = cloud.segment_plane(0.005, 3, 10_000, probability=1.0)
+    return len(on_plane) / len(points)
+
+
+def test_sculpted_shapes_have_flat_faces_that_organic_ones_lack():
+    """Each sculpted shape is cut flat somewhere: one plane holds at least 7% of its surface.
+    On an organic shape of the same category and seed no plane holds 6%."""
+    for c in range(NUM_CATEGORIES):
+        assert largest_plane_share(make_shape(c, 9, 2048, "sculpted").points) > 0.07, c
+        assert largest_plane_share(make_shape(c, 9, 2048, "organic").points) < 0.06, c
 
 
 def correspondence_error(pair):
