@@ -27,11 +27,8 @@ from rocnet.geometry import sample_surface
 
 PRIMITIVES = ("box", "cylinder", "cone", "torus", "sphere", "arrow", "tetrahedron", "octahedron")
 NUM_CATEGORIES = 24  # per family
-FAMILIES = {
-    "primitives": "gen",
-    "organic": "org",
-    "sculpted": "scu",
-}  # family -> its shapes' name prefix
+# family -> its shapes' name prefix
+FAMILIES = {"primitives": "gen", "organic": "org", "sculpted": "scu"}
 
 
 @dataclass(frozen=True)
@@ -202,9 +199,9 @@ def sculpted_recipe(category: int) -> dict:
 
 
 def _sculpted_shape(category: int, seed: int, num_points: int) -> Shape:
-    """The category's body as ``_organic_shape`` makes it, cut flat by its planes (a star-shaped
-    surface stays one where r(u) <= depth / (u . n)), with its rods and handle, each jittered,
-    rooted on the cut surface."""
+    """The category's body made as ``_organic_shape`` makes one, cut flat by its planes (r(u) <=
+    h / (u . n) for the plane at distance h along n keeps the surface star-shaped), with its rods
+    and handle, each jittered, rooted on the cut surface."""
     rng = np.random.default_rng([category, seed, 2])
     recipe = sculpted_recipe(category)
     u, triangles = _icosphere()
