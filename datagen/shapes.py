@@ -93,19 +93,30 @@ def make_shape(
     if family == "sculpted":
         return _sculpted_shape(category, seed, num_points)
     rng = np.random.default_rng([category, seed])
-    vertices, triangles, offset = [], [], 0
+    parts = []
     for kind, size, centre, rotvec in category_recipe(category):
         v, f = _primitive(kind, size * rng.uniform(0.75, 1.3, size=3))
         jitter = Rotation.from_rotvec(rng.normal(scale=0.15, size=3))
         rot = (jitter * Rotation.from_rotvec(rotvec)).as_matrix()
-        v = v @ rot.T + centre + rng.normal(scale=0.08, size=3)
-        vertices.append(v)
-        triangles.append(f + offset)
-        offset += len(v)
-    points = sample_surface(np.concatenate(vertices), np.concatenate(triangles), num_points, rng)
+        parts.append((v @ rot.T + centre + rng.normal(scale=0.08, size=3), f))
+    points = sample_surface(*_merged(parts), num_points, rng)
     return Shape(
         _unit(points), category=category, name=f"{FAMILIES['primitives']}{category:02d}", seed=seed
     )
+
+
+def _merged(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """One mesh of several, each (vertices (V_i, 3), triangles (F_i, 3)): the vertices stacked,
+    each part's triangles offset by the vertices before it."""
+    offsets = np.cumsum([0] + [len(v) for v, _ in parts[:-1]])
+    vertices = np.concatenate([v for v, _ in parts])
+    return vertices, np.concatenate([f + o for (_, f), o in zip(parts, offsets, strict=True)])
+
+
+def _jittered(d: np.ndarray, scale: float, rng: np.random.Generator) -> np.ndarray:
+    """The unit direction d (3,) moved by Gaussian noise of ``scale``, unit again."""
+    d = d + rng.normal(scale=scale, size=3)
+    return d / np.linalg.norm(d)
 
 
 def _unit(points: np.ndarray) -> np.ndarray:
@@ -146,8 +157,7 @@ def _organic_radius(
     never crosses itself."""
     r = np.ones(len(u))
     for d, height, width in recipe[1]:
-        d = d + rng.normal(scale=0.15, size=3)
-        d /= np.linalg.norm(d)
+        d = _jittered(d, 0.15, rng)
         r += (
             height * rng.uniform(0.75, 1.3) * np.exp((u @ d - 1) / (width * rng.uniform(0.75, 1.3)))
         )
@@ -208,13 +218,11 @@ def _sculpted_shape(category: int, seed: int, num_points: int) -> Shape:
     axes = recipe["body"][0] * rng.uniform(0.85, 1.15, size=3)
     r = _organic_radius(u, recipe["body"], rng)
     for n, depth in recipe["cuts"]:
-        n = n + rng.normal(scale=0.1, size=3)
-        n /= np.linalg.norm(n)
+        n = _jittered(n, 0.1, rng)
         plane = depth * rng.uniform(0.9, 1.1) * min(np.median(r), r[np.argmax(u @ n)])
         facing = u @ n > 1e-6
         r[facing] = np.minimum(r[facing], plane / (u[facing] @ n))
     body = u * r[:, None] * axes
-    vertices, faces = [body], [triangles]
 
     def rooted(mesh, d):
         """``mesh`` (its axis z) turned to point along d, from the body's surface there."""
@@ -224,31 +232,20 @@ def _sculpted_shape(category: int, seed: int, num_points: int) -> Shape:
         return np.asarray(mesh.vertices) @ turn.T + root, np.asarray(mesh.triangles)
 
     g = o3d.geometry.TriangleMesh
+    parts = [(body, triangles)]
     for d, length, radius in recipe["rods"]:
-        d = d + rng.normal(scale=0.15, size=3)
-        d /= np.linalg.norm(d)
+        d = _jittered(d, 0.15, rng)
         length *= rng.uniform(0.8, 1.25)
         rod = g.create_cylinder(radius=radius * rng.uniform(0.8, 1.25), height=length)
         rod.translate([0.0, 0.0, length / 2 - 0.05])  # from just under the surface outwards
-        vertices_rod, faces_rod = rooted(rod, d)
-        vertices.append(vertices_rod)
-        faces.append(faces_rod)
+        parts.append(rooted(rod, d))
     if recipe["handle"] is not None:
         d, ring, tube = recipe["handle"]
-        d = d + rng.normal(scale=0.15, size=3)
-        d /= np.linalg.norm(d)
+        d = _jittered(d, 0.15, rng)
         torus = g.create_torus(torus_radius=ring * rng.uniform(0.85, 1.15), tube_radius=tube)
         torus.rotate(Rotation.from_rotvec([np.pi / 2, 0, 0]).as_matrix(), center=np.zeros(3))
-        vertices_handle, faces_handle = rooted(torus, d)
-        vertices.append(vertices_handle)
-        faces.append(faces_handle)
-    offsets = np.cumsum([0] + [len(v) for v in vertices[:-1]])
-    points = sample_surface(
-        np.concatenate(vertices),
-        np.concatenate([f + o for f, o in zip(faces, offsets, strict=True)]),
-        num_points,
-        rng,
-    )
+        parts.append(rooted(torus, d))
+    points = sample_surface(*_merged(parts), num_points, rng)
     return Shape(
         _unit(points), category=category, name=f"{FAMILIES['sculpted']}{category:02d}", seed=seed
     )
