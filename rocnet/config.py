@@ -89,6 +89,11 @@ class PoseConfig:
     candidates: int = 4
     candidate_iters: int = 10
     candidate_threshold: float = 0.08
+    # Each refit point-to-plane on the target's normals within ``icp_normal_radius`` ("plane",
+    # since session 20: independent samples never coincide, and a Kabsch fit follows their
+    # offsets), or Kabsch ("point", sessions 14 to 19). Measured in docs/method.md,
+    # "Point-to-plane refits".
+    candidate_fit: str = "plane"
     estimator: str = "ransac"  # "ransac", or "svd" on all matches (paper's Table 7 ablation)
     icp: bool = False  # point-to-plane ICP refinement with Open3D (beyond the paper)
     icp_threshold: float = 0.05  # the correspondence distance (unit sphere) ...
@@ -134,6 +139,7 @@ class PoseConfig:
         _check(self.candidates >= 1, "candidates must be >= 1")
         _check(self.candidate_iters >= 0, "candidate_iters must be >= 0")
         _check(self.candidate_threshold > 0, "candidate_threshold must be > 0")
+        _check(self.candidate_fit in ("point", "plane"), "candidate_fit: point or plane")
         _check(self.passes >= 1, "passes must be >= 1")
         _check(
             self.ransac_max_iters is None or self.ransac_max_iters >= self.ransac_iters,

@@ -89,6 +89,50 @@ def kabsch(src: np.ndarray, tgt: np.ndarray, weights: np.ndarray | None = None) 
     return kabsch_batch(src[None], tgt[None], None if weights is None else weights[None])[0]
 
 
+def _skew(v: np.ndarray) -> np.ndarray:
+    """(3,) -> the (3, 3) matrix [v]x with [v]x u = v x u."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def point_to_plane(
+    src: np.ndarray,
+    tgt: np.ndarray,
+    normals: np.ndarray,
+    transform: np.ndarray,
+    point_weight: float = 0.02,
+    steps: int = 3,
+) -> np.ndarray:
+    """Refine ``transform`` (4, 4) on fixed pairs src (K, 3) -> tgt (K, 3), with tgt's unit
+    ``normals`` (K, 3; their sign does not matter): Gauss-Newton on
+    sum ((R p + t - q) . n)^2 + point_weight |R p + t - q|^2, the rotation linearised about the
+    current pose, ``steps`` times. The point-to-plane term lets a point slide along the surface
+    it lies on, so two independent samples of one surface, whose points never coincide, fit
+    without the pull of their in-plane offsets; the small point-to-point term keeps planar or
+    cylindrical pairs, which leave a slide free, well posed. Needs K >= 3. -> (4, 4)"""
+    out = np.asarray(transform, np.float64).copy()
+    normals = np.asarray(normals, np.float64)
+    for _ in range(steps):
+        p = apply_transform(src, out)
+        d = p - tgt  # (K, 3)
+        # A small rotation w and translation t move p by w x p + t, so the plane residual
+        # changes by [p x n, n] . (w, t) and the point residual by [-[p]x, I] (w, t).
+        plane = np.concatenate([np.cross(p, normals), normals], axis=1)  # (K, 6)
+        r = (d * normals).sum(1)  # (K,)
+        s, ps = p.sum(0), p.T @ p
+        hess = plane.T @ plane
+        hess[:3, :3] += point_weight * ((p * p).sum() * np.eye(3) - ps)
+        hess[:3, 3:] += point_weight * _skew(s)
+        hess[3:, :3] -= point_weight * _skew(s)
+        hess[3:, 3:] += point_weight * len(p) * np.eye(3)
+        grad = -plane.T @ r
+        grad[:3] -= point_weight * np.cross(p, d).sum(0)
+        grad[3:] -= point_weight * d.sum(0)
+        x = np.linalg.solve(hess, grad)
+        step = make_transform(Rotation.from_rotvec(x[:3]).as_matrix(), x[3:])
+        out = step @ out
+    return out
+
+
 def kabsch_batch(src: np.ndarray, tgt: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
     """Batched Kabsch. src, tgt: (B, K, 3), weights: (B, K) -> (B, 4, 4)."""
     if weights is None:

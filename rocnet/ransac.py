@@ -11,7 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from rocnet.config import PoseConfig
-from rocnet.geometry import apply_transform, kabsch, kabsch_triplets
+from rocnet.geometry import apply_transform, kabsch, kabsch_triplets, point_to_plane
+from rocnet.normals import estimate_normals
 
 
 @dataclass
@@ -144,6 +145,7 @@ def refine_on_candidates(
     iters: int,
     fractions: tuple[float, ...] = (),
     min_pairs: int = 8,
+    normals: np.ndarray | None = None,
 ) -> np.ndarray:
     """Refit a pose on the candidates of every src point, not just the K_c matches (beyond the
     paper).
@@ -155,7 +157,9 @@ def refine_on_candidates(
     the rounds stop early once the pairs no longer change. Then one refit at each tighter
     threshold of ``fractions`` (fractions of ``threshold``). A refit that would rest on fewer
     than ``min_pairs`` pairs is not made. Like ICP, but a point may only pair with a partner its
-    descriptor chose, not with whatever lies nearest, and it needs no whole cloud. -> (4, 4)
+    descriptor chose, not with whatever lies nearest, and it needs no whole cloud. With tgt's
+    ``normals`` (M, 3), each refit is point-to-plane (``geometry.point_to_plane``) instead of
+    Kabsch. -> (4, 4)
     """
     if len(src) == 0 or candidates.size == 0:
         return transform
@@ -169,21 +173,24 @@ def refine_on_candidates(
         best = dist.argmin(1)
         return np.where(dist[rows, best] < limit, best, -1)
 
-    def refit(pick: np.ndarray) -> np.ndarray:
+    def refit(pick: np.ndarray, transform: np.ndarray) -> np.ndarray:
         near = pick >= 0
-        return kabsch(src[near], partners[rows[near], pick[near]])
+        chosen = candidates[rows[near], pick[near]]
+        if normals is None:
+            return kabsch(src[near], tgt[chosen])
+        return point_to_plane(src[near], tgt[chosen], normals[chosen], transform)
 
     last = None
     for _ in range(iters):
         pick = nearest(transform, threshold)
         if (pick >= 0).sum() < min_pairs or (last is not None and np.array_equal(pick, last)):
             break
-        transform, last = refit(pick), pick
+        transform, last = refit(pick, transform), pick
     for fraction in fractions:
         pick = nearest(transform, fraction * threshold)
         if (pick >= 0).sum() < min_pairs:
             break
-        transform = refit(pick)
+        transform = refit(pick, transform)
     return transform
 
 
@@ -217,4 +224,7 @@ def refine_with(
         pose.candidate_threshold,
         pose.candidate_iters,
         pose.refine,
+        normals=(
+            estimate_normals(tgt, pose.icp_normal_radius) if pose.candidate_fit == "plane" else None
+        ),
     )

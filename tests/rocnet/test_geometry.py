@@ -11,6 +11,7 @@ from rocnet.geometry import (
     kabsch_batch,
     kabsch_triplets,
     make_transform,
+    point_to_plane,
     random_pose,
     rotation_angle_deg,
     sample_surface,
@@ -33,6 +34,32 @@ def test_weighted_kabsch_ignores_zero_weight_outliers():
     w = np.r_[np.zeros(10), np.ones(30)]
     np.testing.assert_allclose(kabsch(src, tgt, w), pose, atol=1e-12)
     assert np.abs(kabsch(src, tgt) - pose).max() > 1e-2
+
+
+def test_point_to_plane_converges_to_the_pose_of_exact_pairs():
+    rng = np.random.default_rng(4)
+    src = rng.normal(size=(60, 3))
+    pose = random_pose(rng, max_angle_deg=15.0, max_translation=0.2)
+    normals = rng.normal(size=(60, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    out = point_to_plane(src, apply_transform(src, pose), normals, np.eye(4), steps=6)
+    np.testing.assert_allclose(out, pose, atol=1e-9)
+
+
+def test_point_to_plane_lets_points_slide_along_a_plane_but_not_off_it():
+    """Two samples of the plane z = 0 that do not coincide: point-to-point pairs pull the
+    pose sideways by their offsets, the plane term does not; the small point term still fixes
+    the slide the plane leaves free, so the result is finite and in the plane."""
+    rng = np.random.default_rng(5)
+    src = np.c_[rng.uniform(-1, 1, size=(200, 2)), np.zeros(200)]
+    offset = np.c_[rng.normal(scale=0.03, size=(200, 2)) + [0.02, 0.0], np.zeros(200)]
+    tgt = src + offset
+    normals = np.tile([0.0, 0.0, 1.0], (200, 1))
+    start = make_transform(Rotation.from_rotvec([0.05, -0.03, 0.0]).as_matrix(), [0, 0, 0.1])
+    out = point_to_plane(src, tgt, normals, start, steps=5)
+    moved = apply_transform(src, out)
+    assert np.abs(moved[:, 2]).max() < 1e-6  # back on the plane
+    assert np.isfinite(out).all() and rotation_angle_deg(out[:3, :3]) < 5.0
 
 
 def test_kabsch_never_returns_a_reflection():

@@ -1,10 +1,12 @@
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from rocnet.config import PoseConfig
 from rocnet.geometry import apply_transform, random_pose
 from rocnet.metrics import pair_errors
+from rocnet.normals import estimate_normals
 from rocnet.ransac import ransac_pose, refine_on_candidates, required_iterations, svd_pose
 
 
@@ -135,7 +137,41 @@ def test_the_refit_keeps_the_pose_when_too_few_candidates_are_near():
     np.testing.assert_array_equal(out, far)
 
 
+def cut_ellipsoid(rng, n=1400, keep=0.7):
+    """An independent sample of one ellipsoid's surface, cut by a random plane to ``keep``."""
+    d = rng.normal(size=(n, 3))
+    points = d / np.linalg.norm(d, axis=1, keepdims=True) * [1.0, 0.7, 0.5]
+    side = points @ Rotation.random(random_state=rng).as_matrix()[0]
+    return points[side <= np.quantile(side, keep)]
+
+
+def test_the_point_to_plane_refit_is_more_precise_on_independent_low_overlap_samples():
+    """Two independent samples of one surface, each cut by its own plane (the low-overlap
+    protocol's geometry), with each point's 4 nearest partners under the true pose as its
+    candidates: no partner coincides with its point, and near the cuts they all lie on one
+    side. Kabsch follows those offsets; point-to-plane lets them slide along the surface."""
+    errors = {"point": [], "plane": []}
+    for seed in range(10):
+        rng = np.random.default_rng(seed)
+        pose = random_pose(rng)
+        src = cut_ellipsoid(rng)
+        tgt = apply_transform(cut_ellipsoid(rng), pose)
+        _, cand = cKDTree(tgt).query(apply_transform(src, pose), k=4)
+        rough = rotated_by(pose, 6.0)
+        for fit, normals in (("point", None), ("plane", estimate_normals(tgt, 0.15))):
+            out = refine_on_candidates(src, tgt, cand, rough, 0.08, 10, (0.6, 0.4), normals=normals)
+            errors[fit].append(pair_errors(out[None], pose[None])[0][0])
+    point, plane = np.median(errors["point"]), np.median(errors["plane"])
+    assert plane < 1.0 and plane < 0.7 * point, errors
+    assert sum(a > b for a, b in zip(errors["point"], errors["plane"], strict=True)) >= 8
+
+
 def test_bad_refit_settings_are_refused():
-    for field, value in (("candidates", 0), ("candidate_iters", -1), ("candidate_threshold", 0)):
+    for field, value in (
+        ("candidates", 0),
+        ("candidate_iters", -1),
+        ("candidate_threshold", 0),
+        ("candidate_fit", "plain"),
+    ):
         with pytest.raises(ValueError, match=field):
             PoseConfig(**{field: value})
