@@ -89,11 +89,11 @@ class PoseConfig:
     candidates: int = 4
     candidate_iters: int = 10
     candidate_threshold: float = 0.08
-    # Each refit point-to-plane on the target's normals within ``icp_normal_radius`` ("plane",
-    # since session 20: independent samples never coincide, and a Kabsch fit follows their
-    # offsets), or Kabsch ("point", sessions 14 to 19). Measured in docs/method.md,
-    # "Point-to-plane refits".
-    candidate_fit: str = "plane"
+    # Each refit point to plane, on the plane of both clouds' PCA normals within
+    # ``icp_normal_radius`` ("symmetric", since session 20: independent samples never coincide,
+    # and a Kabsch fit follows their offsets), on the target's alone ("plane"), or Kabsch
+    # ("point", sessions 14 to 19). Measured in docs/method.md, "Point-to-plane refits".
+    candidate_fit: str = "symmetric"
     estimator: str = "ransac"  # "ransac", or "svd" on all matches (paper's Table 7 ablation)
     icp: bool = False  # point-to-plane ICP refinement with Open3D (beyond the paper)
     icp_threshold: float = 0.05  # the correspondence distance (unit sphere) ...
@@ -139,7 +139,10 @@ class PoseConfig:
         _check(self.candidates >= 1, "candidates must be >= 1")
         _check(self.candidate_iters >= 0, "candidate_iters must be >= 0")
         _check(self.candidate_threshold > 0, "candidate_threshold must be > 0")
-        _check(self.candidate_fit in ("point", "plane"), "candidate_fit: point or plane")
+        _check(
+            self.candidate_fit in ("point", "plane", "symmetric"),
+            "candidate_fit: point, plane or symmetric",
+        )
         _check(self.passes >= 1, "passes must be >= 1")
         _check(
             self.ransac_max_iters is None or self.ransac_max_iters >= self.ransac_iters,

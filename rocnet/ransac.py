@@ -1,7 +1,8 @@
 """Pose estimation from matches (paper, section "Pose Estimation"): RANSAC on the K_c best
 matches with vectorised 3-point Kabsch hypotheses and a refit on the inliers, and the plain SVD
 on all matches that the paper's Table 7 compares against; beyond the paper, a refit of the
-RANSAC pose on each point's few most likely partners (``refine_on_candidates``).
+RANSAC pose on each point's few most likely partners (``refine_on_candidates``), point to plane
+on both clouds' normals by default (``PoseConfig.candidate_fit``).
 """
 
 from __future__ import annotations
@@ -146,6 +147,7 @@ def refine_on_candidates(
     fractions: tuple[float, ...] = (),
     min_pairs: int = 8,
     normals: np.ndarray | None = None,
+    src_normals: np.ndarray | None = None,
 ) -> np.ndarray:
     """Refit a pose on the candidates of every src point, not just the K_c matches (beyond the
     paper).
@@ -159,7 +161,9 @@ def refine_on_candidates(
     than ``min_pairs`` pairs is not made. Like ICP, but a point may only pair with a partner its
     descriptor chose, not with whatever lies nearest, and it needs no whole cloud. With tgt's
     ``normals`` (M, 3), each refit is point-to-plane (``geometry.point_to_plane``) instead of
-    Kabsch. -> (4, 4)
+    Kabsch; with ``src_normals`` (N, 3) as well, on the plane of both: the pair's two normals
+    averaged, src's turned by the current pose and flipped to tgt's side (the symmetric
+    objective of Rusinkiewicz 2019, with the normal held fixed in each step). -> (4, 4)
     """
     if len(src) == 0 or candidates.size == 0:
         return transform
@@ -178,7 +182,13 @@ def refine_on_candidates(
         chosen = candidates[rows[near], pick[near]]
         if normals is None:
             return kabsch(src[near], tgt[chosen])
-        return point_to_plane(src[near], tgt[chosen], normals[chosen], transform)
+        plane = normals[chosen].astype(np.float64)
+        if src_normals is not None:
+            turned = src_normals[near] @ transform[:3, :3].T
+            turned *= np.where((turned * plane).sum(1) < 0, -1.0, 1.0)[:, None]
+            plane = plane + turned
+            plane /= np.maximum(np.linalg.norm(plane, axis=1, keepdims=True), 1e-12)
+        return point_to_plane(src[near], tgt[chosen], plane, transform)
 
     last = None
     for _ in range(iters):
@@ -215,7 +225,9 @@ def refine_with(
     transform: np.ndarray,
     pose: PoseConfig,
 ) -> np.ndarray:
-    """``refine_on_candidates`` with the threshold, rounds and refits of a PoseConfig."""
+    """``refine_on_candidates`` with the threshold, rounds, refits and fit of a PoseConfig; the
+    normals are PCA normals within ``icp_normal_radius`` of the clouds given."""
+    fit = pose.candidate_fit
     return refine_on_candidates(
         src,
         tgt,
@@ -224,7 +236,6 @@ def refine_with(
         pose.candidate_threshold,
         pose.candidate_iters,
         pose.refine,
-        normals=(
-            estimate_normals(tgt, pose.icp_normal_radius) if pose.candidate_fit == "plane" else None
-        ),
+        normals=None if fit == "point" else estimate_normals(tgt, pose.icp_normal_radius),
+        src_normals=estimate_normals(src, pose.icp_normal_radius) if fit == "symmetric" else None,
     )

@@ -145,12 +145,13 @@ def cut_ellipsoid(rng, n=1400, keep=0.7):
     return points[side <= np.quantile(side, keep)]
 
 
-def test_the_point_to_plane_refit_is_more_precise_on_independent_low_overlap_samples():
+def test_the_point_to_plane_refits_are_more_precise_on_independent_low_overlap_samples():
     """Two independent samples of one surface, each cut by its own plane (the low-overlap
     protocol's geometry), with each point's 4 nearest partners under the true pose as its
     candidates: no partner coincides with its point, and near the cuts they all lie on one
-    side. Kabsch follows those offsets; point-to-plane lets them slide along the surface."""
-    errors = {"point": [], "plane": []}
+    side. Kabsch follows those offsets; point-to-plane lets them slide along the surface, and
+    the plane of both normals (``candidate_fit: symmetric``) does better than tgt's alone."""
+    errors = {"point": [], "plane": [], "symmetric": []}
     for seed in range(10):
         rng = np.random.default_rng(seed)
         pose = random_pose(rng)
@@ -158,12 +159,20 @@ def test_the_point_to_plane_refit_is_more_precise_on_independent_low_overlap_sam
         tgt = apply_transform(cut_ellipsoid(rng), pose)
         _, cand = cKDTree(tgt).query(apply_transform(src, pose), k=4)
         rough = rotated_by(pose, 6.0)
-        for fit, normals in (("point", None), ("plane", estimate_normals(tgt, 0.15))):
-            out = refine_on_candidates(src, tgt, cand, rough, 0.08, 10, (0.6, 0.4), normals=normals)
+        normals = {"normals": estimate_normals(tgt, 0.15)}
+        for fit, given in (
+            ("point", {}),
+            ("plane", normals),
+            ("symmetric", {**normals, "src_normals": estimate_normals(src, 0.15)}),
+        ):
+            out = refine_on_candidates(src, tgt, cand, rough, 0.08, 10, (0.6, 0.4), **given)
             errors[fit].append(pair_errors(out[None], pose[None])[0][0])
-    point, plane = np.median(errors["point"]), np.median(errors["plane"])
-    assert plane < 1.0 and plane < 0.7 * point, errors
-    assert sum(a > b for a, b in zip(errors["point"], errors["plane"], strict=True)) >= 8
+    median = {fit: np.median(e) for fit, e in errors.items()}
+    assert median["point"] > 1.0, errors  # the offsets' pull: over a degree off
+    assert median["plane"] < 0.5 * median["point"], errors
+    assert median["symmetric"] < 0.5 * median["plane"], errors
+    for fit in ("plane", "symmetric"):
+        assert sum(a > b for a, b in zip(errors["point"], errors[fit], strict=True)) >= 9, errors
 
 
 def test_bad_refit_settings_are_refused():
