@@ -108,7 +108,8 @@ def point_to_plane(
     current pose, ``steps`` times. The point-to-plane term lets a point slide along the surface
     it lies on, so two independent samples of one surface, whose points never coincide, fit
     without the pull of their in-plane offsets; the small point-to-point term keeps planar or
-    cylindrical pairs, which leave a slide free, well posed. Needs K >= 3. -> (4, 4)"""
+    cylindrical pairs, which leave a slide free, well posed; a motion no pair constrains (all
+    points on one line) is left as it was. -> (4, 4)"""
     out = np.asarray(transform, np.float64).copy()
     normals = np.asarray(normals, np.float64)
     for _ in range(steps):
@@ -127,7 +128,7 @@ def point_to_plane(
         grad = -plane.T @ r
         grad[:3] -= point_weight * np.cross(p, d).sum(0)
         grad[3:] -= point_weight * d.sum(0)
-        x = np.linalg.solve(hess, grad)
+        x = np.linalg.lstsq(hess, grad, rcond=None)[0]  # min-norm where a motion is free
         step = make_transform(Rotation.from_rotvec(x[:3]).as_matrix(), x[3:])
         out = step @ out
     return out

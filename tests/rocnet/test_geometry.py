@@ -62,6 +62,17 @@ def test_point_to_plane_lets_points_slide_along_a_plane_but_not_off_it():
     assert np.isfinite(out).all() and rotation_angle_deg(out[:3, :3]) < 5.0
 
 
+def test_point_to_plane_on_collinear_pairs_stays_finite():
+    """Pairs all on one line leave the turn about it free: no crash, no NaN, and the pairs
+    end on their partners' planes."""
+    src = np.c_[np.linspace(-1, 1, 20), np.zeros(20), np.zeros(20)]
+    tgt = src + [0.0, 0.0, 0.05]
+    normals = np.tile([0.0, 0.0, 1.0], (20, 1))
+    out = point_to_plane(src, tgt, normals, np.eye(4))
+    assert np.isfinite(out).all()
+    np.testing.assert_allclose(apply_transform(src, out)[:, 2], 0.05, atol=1e-9)
+
+
 def test_kabsch_never_returns_a_reflection():
     rng = np.random.default_rng(3)
     src = rng.normal(size=(20, 3))
