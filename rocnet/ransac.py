@@ -182,7 +182,7 @@ def refine_on_candidates(
         chosen = candidates[rows[near], pick[near]]
         if normals is None:
             return kabsch(src[near], tgt[chosen])
-        plane = normals[chosen].astype(np.float64)
+        plane = normals[chosen]
         if src_normals is not None:
             turned = src_normals[near] @ transform[:3, :3].T
             turned *= np.where((turned * plane).sum(1) < 0, -1.0, 1.0)[:, None]
