@@ -14,11 +14,11 @@ model:
   dgcnn_channels: [64, 64, 128]
   dgcnn_graph: dynamic
   sinkhorn_iters: 50
-steps: 3500
+steps: 5000
 lr: 1.0e-4
 warmup_steps: 100
 seed: 16
-val_every: 1750
+val_every: 2500
 val_batches: 141
 checkpoint_every: 250
 precision: fp32
