@@ -121,10 +121,16 @@ class PoseConfig:
     # Calibrated on validation pairs (docs/evaluation.md, "When a result is a success").
     min_fitness: float = 0.4
     min_match_inliers: float = 0.3
-    # Try src in the 24 orientations of a cube (the octahedral group) and keep the pose with the
-    # most RANSAC inliers: for scans whose relative rotation may be beyond the model's training
-    # range (45 degrees per axis). 24 times the network and RANSAC time (docs/method.md).
+    # Try src also in the other 23 orientations of a cube (the octahedral group): for scans whose
+    # relative rotation may be beyond the model's training range. About 24 times the network and
+    # RANSAC time (docs/method.md, "Rotations").
     rotation_search: bool = False
+    # ... where the best searched orientation's pose (after its network passes) replaces the pose
+    # of src as given only with more than this many times its RANSAC inliers: a symmetric twin
+    # fits about as well, and the search of before (the most inliers of the 24) lost more pairs
+    # within 60 degrees than it gained beyond. 1.5: chosen on 192 turned validation scans, +3 of
+    # 128 held out (session 22). 1: the most inliers after the passes.
+    rotation_margin: float = 1.5
     # Beyond the paper: network passes. After a pass finds a pose, the network runs again on src
     # moved by it, where the two clouds nearly overlap; a pass replaces the pose when its RANSAC
     # has at least as many inliers among its own K_c matches, and the passes stop when it has
@@ -144,6 +150,7 @@ class PoseConfig:
             "candidate_fit: point, plane or symmetric",
         )
         _check(self.passes >= 1, "passes must be >= 1")
+        _check(self.rotation_margin >= 1, "rotation_margin must be >= 1")
         _check(
             self.ransac_max_iters is None or self.ransac_max_iters >= self.ransac_iters,
             "ransac_max_iters must be None or >= ransac_iters",

@@ -356,15 +356,38 @@ def match_and_pose(
 
 
 def passes(model: RoCNet, prep: Prepared, pose: PoseConfig, timings) -> tuple[NetworkPass, int]:
-    """The network passes of ``register``: with ``rotation_search``, src in each trial
-    orientation and the pass of most support (the first on a tie: the identity); then, up to
-    ``pose.passes - 1`` times, the network again on src moved by the pose so far, kept while
-    its RANSAC has at least as many inliers (RANSAC only: the SVD ablation gets the paper's one
-    pass). -> (the pass kept, its number, 1 for the first)"""
-    trials = (make_transform(q, np.zeros(3)) for q in trial_rotations(pose.rotation_search))
-    best = max(
+    """The network passes of ``register``: the network on src as given, then, up to
+    ``pose.passes - 1`` times, again on src moved by the pose so far, kept while its RANSAC has
+    at least as many inliers (RANSAC only: the SVD ablation gets the paper's one pass).
+
+    With ``rotation_search``, src is also tried in the other 23 trial orientations. When the
+    first pass of most support among them has more than the unturned first pass, it gets its
+    own later passes, and its pose replaces the unturned one only when it ends with more than
+    ``rotation_margin`` times the RANSAC inliers. -> (the pass kept, its number, 1 for the
+    first)"""
+    first = match_and_pose(model, prep, np.eye(4), pose, timings)
+    best, kept = passes_from(model, prep, first, pose, timings)
+    if not pose.rotation_search:
+        return best, kept
+    trials = (make_transform(q, np.zeros(3)) for q in trial_rotations(True)[1:])
+    turned = max(
         (match_and_pose(model, prep, q, pose, timings) for q in trials), key=lambda f: f.support
     )
+    if turned.support <= first.support:  # a tie: src as given
+        return best, kept
+    turned, turned_kept = passes_from(model, prep, turned, pose, timings)
+    if not best.estimate.success or (
+        turned.estimate.inlier_count > pose.rotation_margin * best.estimate.inlier_count
+    ):
+        return turned, turned_kept
+    return best, kept
+
+
+def passes_from(
+    model: RoCNet, prep: Prepared, best: NetworkPass, pose: PoseConfig, timings
+) -> tuple[NetworkPass, int]:
+    """``passes`` after its first pass ``best``: the later ones, kept while their RANSAC inliers
+    do not fall. -> (the pass kept, its number)"""
     kept = 1
     for n in range(2, (pose.passes if pose.estimator == "ransac" else 1) + 1):
         if not best.estimate.success:

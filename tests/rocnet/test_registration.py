@@ -222,6 +222,29 @@ def test_rotation_search_registers_a_scan_turned_beyond_the_training_range():
     assert np.linalg.norm(result.transform[:3, 3] - truth[:3, 3]) < 0.05
 
 
+def test_rotation_search_keeps_a_right_pose_within_the_training_range():
+    """Within the training range the unturned pass is right, and a searched orientation must
+    beat its inliers by ``rotation_margin`` to replace it: the search then returns the very
+    pose of ``register`` without it, where the search of before session 22 (most inliers over
+    all 24 orientations) could hand back a twin of a symmetric shape."""
+    from datagen.pairs import ProtocolParams
+    from datagen.shapes import make_shape
+
+    with pytest.raises(ValueError, match="rotation_margin"):
+        PoseConfig(rotation_margin=0.9)
+    pair = make_pair(
+        make_shape(5, 0).points, "partial_noise", np.random.default_rng(4), ProtocolParams()
+    )
+    plain = register(pair.src, pair.tgt)
+    searched = register(pair.src, pair.tgt, rotation_search=True)
+    assert (
+        plain.success
+        and rotation_angle_deg(plain.transform[:3, :3].T @ pair.transform[:3, :3]) < 2.0
+    )
+    assert np.array_equal(searched.transform, plain.transform)
+    assert searched.network_pass == plain.network_pass
+
+
 def test_icp_keeps_a_right_pose_right_on_a_thin_flat_object():
     """A plate 4% of its length thick: point-to-plane ICP from the true pose must stay there.
     With normals over 0.3 of the radius (the default until session 16) the plate's two faces
