@@ -194,8 +194,8 @@ def test_success_means_a_pose_that_passes_the_quality_thresholds():
 def test_rotation_search_registers_a_scan_turned_beyond_the_training_range():
     """The shipped model saw the pose (up to 45 degrees per axis) and a turn of up to 90 degrees.
     A pair turned by (150, -40, 70) degrees more is registered with ``rotation_search``: src
-    tried in the 24 orientations of a cube, the pose of most inliers kept, and mapped back to
-    the input frames."""
+    tried in the 24 orientations of a cube, a turned pose kept over the unturned one with more
+    than ``rotation_margin`` times its inliers, and mapped back to the input frames."""
     from scipy.spatial.transform import Rotation
 
     from datagen.pairs import ProtocolParams
