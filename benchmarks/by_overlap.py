@@ -28,6 +28,7 @@ from scipy.spatial import cKDTree  # noqa: E402
 
 from rocnet.data import reader, shard_urls  # noqa: E402
 from rocnet.evaluation import RELATIVE_RECALLS, ROTATION_BINS, within  # noqa: E402
+from rocnet.geometry import apply_transform  # noqa: E402
 
 
 def overlaps(shards: list[str], radius: float) -> dict[tuple[str, int], float]:
@@ -35,7 +36,7 @@ def overlaps(shards: list[str], radius: float) -> dict[tuple[str, int], float]:
     out = {}
     for batch in reader(shard_urls(",".join(shards))[0], normalize=True):
         src, tgt, pose = (batch[k][0].numpy().astype(np.float64) for k in ("src", "tgt", "pose"))
-        moved = src @ pose[:3, :3].T + pose[:3, 3]
+        moved = apply_transform(src, pose)
         near_src = cKDTree(tgt).query(moved, distance_upper_bound=radius)[0] < radius
         near_tgt = cKDTree(moved).query(tgt, distance_upper_bound=radius)[0] < radius
         meta = batch["meta"][0]

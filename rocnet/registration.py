@@ -302,11 +302,9 @@ def judge(fitness: float, match_inliers: float, pose: PoseConfig) -> str:
     return ""
 
 
-def trial_rotations(search: bool) -> np.ndarray:
-    """The orientations ``register`` tries src in: (24, 3, 3), the rotations of a cube (the
-    identity first), or the identity alone."""
-    if not search:
-        return np.eye(3)[None]
+def trial_rotations() -> np.ndarray:
+    """The orientations ``rotation_search`` tries src in: (24, 3, 3), the rotations of a cube,
+    the identity first."""
     cube = Rotation.create_group("O").as_matrix()
     first = np.argmin(np.abs(cube - np.eye(3)).sum((1, 2)))
     return np.concatenate([cube[first : first + 1], np.delete(cube, first, axis=0)])
@@ -369,7 +367,7 @@ def passes(model: RoCNet, prep: Prepared, pose: PoseConfig, timings) -> tuple[Ne
     best, kept = passes_from(model, prep, first, pose, timings)
     if not pose.rotation_search:
         return best, kept
-    trials = (make_transform(q, np.zeros(3)) for q in trial_rotations(True)[1:])
+    trials = (make_transform(q, np.zeros(3)) for q in trial_rotations()[1:])
     turned = max(
         (match_and_pose(model, prep, q, pose, timings) for q in trials), key=lambda f: f.support
     )

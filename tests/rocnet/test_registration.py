@@ -203,11 +203,10 @@ def test_rotation_search_registers_a_scan_turned_beyond_the_training_range():
     from rocnet.geometry import make_transform
     from rocnet.registration import trial_rotations
 
-    cube = trial_rotations(True)
+    cube = trial_rotations()
     assert cube.shape == (24, 3, 3) and np.allclose(cube[0], np.eye(3))
     assert np.allclose(np.linalg.det(cube), 1.0)
     assert len({tuple(np.round(c, 6).ravel()) for c in cube}) == 24
-    assert trial_rotations(False).shape == (1, 3, 3)
 
     pair = make_pair(
         make_shape(11, 0).points, "partial_noise", np.random.default_rng(3), ProtocolParams()
