@@ -131,6 +131,11 @@ class PoseConfig:
     # within 60 degrees than it gained beyond. 1.5: chosen on 192 turned validation scans, +3 of
     # 128 held out (session 22). 1: the most inliers after the passes.
     rotation_margin: float = 1.5
+    # ... and runs only when the pose of src as given has a RANSAC inlier share among its K_c
+    # matches below this (or no pose): a pose whose matches agree is kept without the search.
+    # 0.4 (session 23): on 128 validation scans at any rotation, the lowest gate that lost no
+    # pair to searching always, at 0.6 of its time. 1: always (docs/method.md, "Rotations").
+    rotation_gate: float = 0.4
     # Beyond the paper: network passes. After a pass finds a pose, the network runs again on src
     # moved by it, where the two clouds nearly overlap; a pass replaces the pose when its RANSAC
     # has at least as many inliers among its own K_c matches, and the passes stop when it has
@@ -151,6 +156,7 @@ class PoseConfig:
         )
         _check(self.passes >= 1, "passes must be >= 1")
         _check(self.rotation_margin >= 1, "rotation_margin must be >= 1")
+        _check(0 < self.rotation_gate <= 1, "rotation_gate must be in (0, 1]")
         _check(
             self.ransac_max_iters is None or self.ransac_max_iters >= self.ransac_iters,
             "ransac_max_iters must be None or >= ransac_iters",

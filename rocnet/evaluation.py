@@ -160,6 +160,7 @@ def run_method(
         "match_inlier_ratio": r.match_inlier_ratio,
         "reliable": r.success,
         "network_pass": r.network_pass,
+        "orientations": r.orientations,
     }
     matches = np.stack([r.src_indices, r.tgt_indices], 1)
     return r.transform, r.pose_found, r.reason, matches, quality

@@ -48,6 +48,8 @@ class RegistrationResult:
     threshold: float = 0.0  # that threshold in the input's units
     pose_found: bool = False  # RANSAC found a pose (``success`` also judges its quality)
     network_pass: int = 1  # the network pass whose matches and pose these are (PoseConfig.passes)
+    # the orientations of src the network ran on: 1, or 24 where rotation_search searched
+    orientations: int = 1
 
     @property
     def match_inlier_ratio(self) -> float:
@@ -80,6 +82,7 @@ class RegistrationResult:
             "threshold": self.threshold,
             "match_inlier_ratio": round(self.match_inlier_ratio, 6),
             "network_pass": self.network_pass,
+            "orientations": self.orientations,
         }
 
 
@@ -302,6 +305,23 @@ def judge(fitness: float, match_inliers: float, pose: PoseConfig) -> str:
     return ""
 
 
+def network_inputs(
+    src: np.ndarray, tgt: np.ndarray, cfg: ModelConfig, pose: PoseConfig
+) -> tuple[Prepared, np.ndarray, np.ndarray]:
+    """Step 1 of ``register`` on validated clouds src (N, 3) and tgt (M, 3): the voxel-grid
+    subsample of each to ``pose.num_points``, normalised, with PCA normals (eq. 1). -> (the
+    prepared pair, the src rows kept (n,), the tgt rows kept (m,))."""
+    rng = np.random.default_rng(pose.seed)
+    voxel = pose.voxel_ratio * object_radius(src)
+    idx_s = even_subsample(src, voxel, pose.num_points, rng)
+    idx_t = even_subsample(tgt, voxel, pose.num_points, rng)
+    dense = None
+    if pose.normals == "dense":  # normals of the voxel-thinned whole clouds (issue 14, item 4)
+        grid = np.random.default_rng(pose.seed + 1)
+        dense = tuple(c[voxel_subset(c, voxel, grid)] if voxel > 0 else c for c in (src, tgt))
+    return prepare(src[idx_s], tgt[idx_t], cfg, pose.normalize, dense), idx_s, idx_t
+
+
 def trial_rotations() -> np.ndarray:
     """The orientations ``rotation_search`` tries src in: (24, 3, 3), the rotations of a cube,
     the identity first."""
@@ -353,32 +373,56 @@ def match_and_pose(
     return found
 
 
-def passes(model: RoCNet, prep: Prepared, pose: PoseConfig, timings) -> tuple[NetworkPass, int]:
+def passes(
+    model: RoCNet, prep: Prepared, pose: PoseConfig, timings
+) -> tuple[NetworkPass, int, int]:
     """The network passes of ``register``: the network on src as given, then, up to
     ``pose.passes - 1`` times, again on src moved by the pose so far, kept while its RANSAC has
     at least as many inliers (RANSAC only: the SVD ablation gets the paper's one pass).
 
-    With ``rotation_search``, src is also tried in the other 23 trial orientations. When the
-    first pass of most support among them has more than the unturned first pass, it gets its
-    own later passes, and its pose replaces the unturned one only when it ends with more than
-    ``rotation_margin`` times the RANSAC inliers. -> (the pass kept, its number, 1 for the
-    first)"""
+    With ``rotation_search``, where ``search_wanted`` (the gate), src is also tried in the other
+    23 trial orientations. When the first pass of most support among them has more than the
+    unturned first pass, it gets its own later passes, and its pose replaces the unturned one
+    only when ``search_keeps`` (the margin). -> (the pass kept, its number, 1 for the first,
+    the orientations of src tried: 1 or 24)"""
     first = match_and_pose(model, prep, np.eye(4), pose, timings)
     best, kept = passes_from(model, prep, first, pose, timings)
-    if not pose.rotation_search:
-        return best, kept
+    if not (pose.rotation_search and search_wanted(best, pose)):
+        return best, kept, 1
+    tried = len(trial_rotations())
+    turned = best_trial(model, prep, pose, timings)
+    if turned.support <= first.support:  # a tie: src as given
+        return best, kept, tried
+    turned, turned_kept = passes_from(model, prep, turned, pose, timings)
+    if search_keeps(best, turned, pose):
+        return turned, turned_kept, tried
+    return best, kept, tried
+
+
+def best_trial(model: RoCNet, prep: Prepared, pose: PoseConfig, timings) -> NetworkPass:
+    """``rotation_search``'s trials: the first pass on src in each of the other 23 trial
+    orientations -> the one of most support (the first of them on a tie)."""
     trials = (make_transform(q, np.zeros(3)) for q in trial_rotations()[1:])
-    turned = max(
+    return max(
         (match_and_pose(model, prep, q, pose, timings) for q in trials), key=lambda f: f.support
     )
-    if turned.support <= first.support:  # a tie: src as given
-        return best, kept
-    turned, turned_kept = passes_from(model, prep, turned, pose, timings)
-    if not best.estimate.success or (
+
+
+def search_wanted(best: NetworkPass, pose: PoseConfig) -> bool:
+    """Whether ``rotation_search`` runs after the passes on src as given ended at ``best``: when
+    they found no pose, or the share of its K_c matches among its RANSAC inliers is below
+    ``pose.rotation_gate`` (1: always)."""
+    share = best.estimate.inlier_count / max(len(best.rows), 1)
+    return pose.rotation_gate >= 1 or not best.estimate.success or share < pose.rotation_gate
+
+
+def search_keeps(best: NetworkPass, turned: NetworkPass, pose: PoseConfig) -> bool:
+    """``rotation_search``'s rule: whether the pass ``turned``, from a searched orientation,
+    replaces ``best``, from src as given: when ``best`` found no pose, or ``turned`` has more
+    than ``pose.rotation_margin`` times its RANSAC inliers."""
+    return not best.estimate.success or (
         turned.estimate.inlier_count > pose.rotation_margin * best.estimate.inlier_count
-    ):
-        return turned, turned_kept
-    return best, kept
+    )
 
 
 def passes_from(
@@ -439,21 +483,13 @@ def register(
     timings: dict[str, float] = {}
 
     # 1. Subsample, normalise, PCA normals (eq. 1).
-    rng = np.random.default_rng(pose.seed)
-    voxel = pose.voxel_ratio * object_radius(src)
-    idx_s = even_subsample(src, voxel, pose.num_points, rng)
-    idx_t = even_subsample(tgt, voxel, pose.num_points, rng)
-    dense = None
-    if pose.normals == "dense":  # normals of the voxel-thinned whole clouds (issue 14, item 4)
-        grid = np.random.default_rng(pose.seed + 1)
-        dense = tuple(c[voxel_subset(c, voxel, grid)] if voxel > 0 else c for c in (src, tgt))
-    prep = prepare(src[idx_s], tgt[idx_t], cfg, pose.normalize, dense)
+    prep, idx_s, idx_t = network_inputs(src, tgt, cfg, pose)
     timings["prepare"] = time.perf_counter() - t0
 
     # 2. The network, then mutual max and the K_c best matches; 3. a pose from them
     # (normalised frames), over the trial orientations and network passes: T' = T_pass start.
     timings["network"] = timings["pose"] = 0.0
-    found, kept = passes(model, prep, pose, timings)
+    found, kept, orientations = passes(model, prep, pose, timings)
     rows, cols, scores, est = found.rows, found.cols, found.scores, found.estimate
     transform, fitness, rmse = found.transform, 0.0, 0.0
     if est.success:  # ICP and the quality measures: the whole clouds (normalised), thinned once
@@ -488,6 +524,7 @@ def register(
         inlier_rmse=rmse / prep.scale,
         threshold=pose.inlier_threshold / prep.scale,
         network_pass=kept,
+        orientations=orientations,
     )
     if result.pose_found:  # a pose: is it reliable?
         result.reason = judge(result.fitness, result.match_inlier_ratio, pose)

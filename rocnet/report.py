@@ -61,6 +61,7 @@ CSV_FIELDS = (
     "match_inlier_ratio",
     "reliable",
     "network_pass",
+    "orientations",
     "node_id",
 )
 

@@ -192,15 +192,15 @@ def test_success_means_a_pose_that_passes_the_quality_thresholds():
 
 
 def test_rotation_search_registers_a_scan_turned_beyond_the_training_range():
-    """The shipped model saw the pose (up to 45 degrees per axis) and a turn of up to 90 degrees.
-    A pair turned by (150, -40, 70) degrees more is registered with ``rotation_search``: src
-    tried in the 24 orientations of a cube, a turned pose kept over the unturned one with more
-    than ``rotation_margin`` times its inliers, and mapped back to the input frames."""
-    from scipy.spatial.transform import Rotation
-
+    """A virtual scan of an organic shape turned 153 degrees (pair 36 of a validation set at any
+    rotation, session 23: datagen-val-organic-scans.yaml with source.count=64 source.seed=23000
+    seed=23001 params.turn_deg=180 shard_size=64, remade here). The shipped model saw turns of up
+    to 90 degrees beyond the pose, and alone ends 166 degrees off with 12% of its matches as
+    inliers, under ``rotation_gate``: so src is tried in the 24 orientations of a cube, a turned
+    pose is kept with more than ``rotation_margin`` times the inliers, and mapped back to the
+    input frames."""
     from datagen.pairs import ProtocolParams
-    from datagen.shapes import make_shape
-    from rocnet.geometry import make_transform
+    from datagen.sources import generated_shapes
     from rocnet.registration import trial_rotations
 
     cube = trial_rotations()
@@ -208,40 +208,59 @@ def test_rotation_search_registers_a_scan_turned_beyond_the_training_range():
     assert np.allclose(np.linalg.det(cube), 1.0)
     assert len({tuple(np.round(c, 6).ravel()) for c in cube}) == 24
 
+    shape = generated_shapes(range(55, 56), seed=23000, num_points=16384, family="organic")[0]
     pair = make_pair(
-        make_shape(11, 0).points, "partial_noise", np.random.default_rng(3), ProtocolParams()
-    )
-    turn = make_transform(
-        Rotation.from_euler("xyz", [150, -40, 70], degrees=True).as_matrix(), np.zeros(3)
-    )
-    truth = turn @ pair.transform
-    result = register(pair.src, apply_transform(pair.tgt, turn), rotation_search=True)
-    assert result.success, result.reason
-    assert rotation_angle_deg(result.transform[:3, :3].T @ truth[:3, :3]) < 5.0
-    assert np.linalg.norm(result.transform[:3, 3] - truth[:3, 3]) < 0.05
-
-
-def test_rotation_search_keeps_a_right_pose_within_the_training_range():
-    """Within the training range the unturned pass is right, and a searched orientation must
-    beat its inliers by ``rotation_margin`` to replace it: the search then returns the very
-    pose of ``register`` without it, where the search of before session 22 (most inliers over
-    all 24 orientations) could hand back a twin of a symmetric shape."""
-    from datagen.pairs import ProtocolParams
-    from datagen.shapes import make_shape
-
-    with pytest.raises(ValueError, match="rotation_margin"):
-        PoseConfig(rotation_margin=0.9)
-    pair = make_pair(
-        make_shape(5, 0).points, "partial_noise", np.random.default_rng(4), ProtocolParams()
+        shape.points,
+        "virtual_scan",
+        np.random.default_rng([430993369, 36]),
+        ProtocolParams(num_points=768, turn_deg=180),
     )
     plain = register(pair.src, pair.tgt)
-    searched = register(pair.src, pair.tgt, rotation_search=True)
-    assert (
-        plain.success
-        and rotation_angle_deg(plain.transform[:3, :3].T @ pair.transform[:3, :3]) < 2.0
+    assert rotation_angle_deg(plain.transform[:3, :3].T @ pair.transform[:3, :3]) > 90
+    assert plain.match_inlier_ratio < PoseConfig().rotation_gate
+    result = register(pair.src, pair.tgt, rotation_search=True)
+    assert result.success, result.reason
+    assert result.orientations == 24
+    assert rotation_angle_deg(result.transform[:3, :3].T @ pair.transform[:3, :3]) < 2.0
+    assert np.linalg.norm(result.transform[:3, 3] - pair.transform[:3, 3]) < 0.02
+
+
+def test_rotation_search_keeps_a_right_pose_over_a_symmetric_twin():
+    """A turned virtual scan of a primitive shape (validation pair 49 of
+    datagen-val-large-scans.yaml's first shard, remade here) that the shipped model registers
+    within a degree. A searched orientation finds the pose turned 180 degrees, a symmetric twin
+    with 1.17 times the RANSAC inliers: searching always (``rotation_gate=1``), the search
+    without a margin hands the twin back and the default margin (1.5) keeps the right pose;
+    with the default gate (0.4, below the pose's inlier share of 0.66) the search does not
+    run at all."""
+    from datagen.pairs import ProtocolParams
+    from datagen.sources import generated_shapes
+
+    for bad in ({"rotation_margin": 0.9}, {"rotation_gate": 0.0}, {"rotation_gate": 1.5}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            PoseConfig(**bad)
+    shape = generated_shapes(range(159, 160), seed=5000, num_points=16384)[0]
+    pair = make_pair(
+        shape.points,
+        "virtual_scan",
+        np.random.default_rng([4248394379, 49]),
+        ProtocolParams(num_points=768, turn_deg=90),
     )
+
+    def off(result) -> float:
+        return float(rotation_angle_deg(result.transform[:3, :3].T @ pair.transform[:3, :3]))
+
+    plain = register(pair.src, pair.tgt)
+    assert plain.success and off(plain) < 1.0
+    assert plain.inlier_count / plain.num_matches > 0.5
+    always = {"rotation_search": True, "rotation_gate": 1.0}
+    assert off(register(pair.src, pair.tgt, **always, rotation_margin=1.0)) > 170
+    searched = register(pair.src, pair.tgt, **always)
     assert np.array_equal(searched.transform, plain.transform)
-    assert searched.network_pass == plain.network_pass
+    assert (plain.orientations, searched.orientations) == (1, 24)
+    gated = register(pair.src, pair.tgt, rotation_search=True)
+    assert np.array_equal(gated.transform, plain.transform) and gated.orientations == 1
+    assert gated.to_dict()["orientations"] == 1
 
 
 def test_icp_keeps_a_right_pose_right_on_a_thin_flat_object():
