@@ -134,7 +134,7 @@ class PoseConfig:
     # ... and runs only when the pose of src as given has a RANSAC inlier share among its K_c
     # matches below this (or no pose): a pose whose matches agree is kept without the search.
     # 0.4 (session 23): on 128 validation scans at any rotation, the lowest gate that lost no
-    # pair to searching always, at 0.6 of its time. 1: always (docs/method.md, "Rotations").
+    # pair to searching always, at 0.65 of its time. 1: always (docs/method.md, "Rotations").
     rotation_gate: float = 0.4
     # Beyond the paper: network passes. After a pass finds a pose, the network runs again on src
     # moved by it, where the two clouds nearly overlap; a pass replaces the pose when its RANSAC

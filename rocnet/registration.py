@@ -410,7 +410,7 @@ def best_trial(model: RoCNet, prep: Prepared, pose: PoseConfig, timings) -> Netw
 
 def search_wanted(best: NetworkPass, pose: PoseConfig) -> bool:
     """Whether ``rotation_search`` runs after the passes on src as given ended at ``best``: when
-    they found no pose, or the share of its K_c matches among its RANSAC inliers is below
+    they found no pose, or the share of its K_c matches that are RANSAC inliers is below
     ``pose.rotation_gate`` (1: always)."""
     share = best.estimate.inlier_count / max(len(best.rows), 1)
     return pose.rotation_gate >= 1 or not best.estimate.success or share < pose.rotation_gate
