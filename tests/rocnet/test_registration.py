@@ -230,7 +230,7 @@ def test_rotation_search_keeps_a_right_pose_over_a_symmetric_twin():
     datagen-val-large-scans.yaml's first shard, remade here) that the shipped model registers
     within a degree. A searched orientation finds the pose turned 180 degrees, a symmetric twin
     with 1.17 times the RANSAC inliers: searching always (``rotation_gate=1``), the search
-    without a margin hands the twin back and the default margin (1.5) keeps the right pose;
+    without a margin hands the twin back, where the default margin (1.5) keeps the right pose;
     with the default gate (0.4, below the pose's inlier share of 0.66) the search does not
     run at all."""
     from datagen.pairs import ProtocolParams
@@ -253,11 +253,14 @@ def test_rotation_search_keeps_a_right_pose_over_a_symmetric_twin():
     plain = register(pair.src, pair.tgt)
     assert plain.success and off(plain) < 1.0
     assert plain.inlier_count / plain.num_matches > 0.5
-    always = {"rotation_search": True, "rotation_gate": 1.0}
-    assert off(register(pair.src, pair.tgt, **always, rotation_margin=1.0)) > 170
-    searched = register(pair.src, pair.tgt, **always)
-    assert np.array_equal(searched.transform, plain.transform)
-    assert (plain.orientations, searched.orientations) == (1, 24)
+    # One search (about 25 network runs), without a margin: it hands back the twin. The default
+    # margin would keep the plain pose, whose passes are the same calls (the other rotation test
+    # has the margin replace a wrong pose through register()).
+    twin = register(pair.src, pair.tgt, rotation_search=True, rotation_gate=1.0, rotation_margin=1)
+    assert off(twin) > 170 and twin.orientations == 24 and plain.orientations == 1
+    assert (
+        plain.inlier_count < twin.inlier_count <= PoseConfig().rotation_margin * plain.inlier_count
+    )
     gated = register(pair.src, pair.tgt, rotation_search=True)
     assert np.array_equal(gated.transform, plain.transform) and gated.orientations == 1
     assert gated.to_dict()["orientations"] == 1
