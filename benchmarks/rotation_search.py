@@ -6,11 +6,12 @@
 
 For each pair, once: ``register()``'s default passes on src as given, the search's 23 trial
 orientations and the later passes of the best of them (``rocnet.registration``'s own
-functions, one thread). Each rule is then the library's own decision (``search_wanted`` and
-``search_keeps``) applied to those passes, so every rule is scored on the same matches and
-RANSAC draws. Per set and rule: the pairs within (5 deg, 0.05 r) in all, within and beyond 60
-degrees of true rotation, the share of pairs searched, and the mean seconds a pair (the plain
-passes, plus the search where it ran). Validation shards only: never the Bunny.
+``passes_from`` and ``searched_passes``, one thread). Each rule is then the library's own
+decision (``search_wanted`` and ``search_keeps``) applied to those passes, so every rule is
+scored on the same matches and RANSAC draws. Per set and rule: the pairs within (5 deg,
+0.05 r) in all, within and beyond 60 degrees of true rotation, the share of pairs searched,
+and the mean seconds a pair (the plain passes, plus the search where it ran). Validation
+shards only: never the Bunny.
 """
 
 from __future__ import annotations
@@ -34,12 +35,12 @@ from rocnet.geometry import compose, object_radius, rotation_angle_deg  # noqa: 
 from rocnet.metrics import pair_errors  # noqa: E402
 from rocnet.model import RoCNet  # noqa: E402
 from rocnet.registration import (  # noqa: E402
-    best_trial,
     match_and_pose,
     network_inputs,
     passes_from,
     search_keeps,
     search_wanted,
+    searched_passes,
 )
 
 
@@ -57,9 +58,8 @@ def measure(model: RoCNet, pair, pose: PoseConfig) -> dict:
     best, _ = passes_from(model, prep, first, pose, timings)
     plain_s = time.perf_counter() - t
     t = time.perf_counter()
-    trial = best_trial(model, prep, pose, timings)
-    tried = trial.support > first.support  # as rocnet.registration.passes: a tie keeps src
-    turned = passes_from(model, prep, trial, pose, timings)[0] if tried else None
+    found = searched_passes(model, prep, first, pose, timings)
+    turned = found[0] if found is not None else None
     search_s = time.perf_counter() - t
     back = np.linalg.inv(prep.to_tgt)
     radius = object_radius(pair.src)
@@ -70,10 +70,10 @@ def measure(model: RoCNet, pair, pose: PoseConfig) -> dict:
         "plain_right": ok,
         "plain_rot_err": rot,
         "plain_inliers": best.estimate.inlier_count,
-        "plain_share": best.estimate.inlier_count / max(len(best.rows), 1),
+        "plain_share": best.inlier_share,
         "plain_s": plain_s,
         "search_s": search_s,
-        "tried": tried,
+        "tried": turned is not None,
         "best": best,
         "turned": turned,
     }

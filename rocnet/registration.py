@@ -348,6 +348,11 @@ class NetworkPass:
         return self.estimate.success, self.estimate.inlier_count
 
     @property
+    def inlier_share(self) -> float:
+        """The share of its K_c matches that are RANSAC inliers (what ``rotation_gate`` tests)."""
+        return self.estimate.inlier_count / max(len(self.rows), 1)
+
+    @property
     def transform(self) -> np.ndarray:
         """(4, 4) the pose found for the unmoved src."""
         return compose(self.estimate.transform, self.start)
@@ -390,30 +395,34 @@ def passes(
     if not (pose.rotation_search and search_wanted(best, pose)):
         return best, kept, 1
     tried = len(trial_rotations())
-    turned = best_trial(model, prep, pose, timings)
-    if turned.support <= first.support:  # a tie: src as given
-        return best, kept, tried
-    turned, turned_kept = passes_from(model, prep, turned, pose, timings)
-    if search_keeps(best, turned, pose):
-        return turned, turned_kept, tried
+    turned = searched_passes(model, prep, first, pose, timings)
+    if turned is not None and search_keeps(best, turned[0], pose):
+        return (*turned, tried)
     return best, kept, tried
 
 
-def best_trial(model: RoCNet, prep: Prepared, pose: PoseConfig, timings) -> NetworkPass:
+def searched_passes(
+    model: RoCNet, prep: Prepared, first: NetworkPass, pose: PoseConfig, timings
+) -> tuple[NetworkPass, int] | None:
     """``rotation_search``'s trials: the first pass on src in each of the other 23 trial
-    orientations -> the one of most support (the first of them on a tie)."""
+    orientations; the one of most support (the first of them on a tie) gets its later passes
+    when it has more support than ``first``, the unturned first pass. -> (its pass kept, that
+    pass's number), or None (a tie keeps src as given)."""
     trials = (make_transform(q, np.zeros(3)) for q in trial_rotations()[1:])
-    return max(
+    turned = max(
         (match_and_pose(model, prep, q, pose, timings) for q in trials), key=lambda f: f.support
     )
+    if turned.support <= first.support:
+        return None
+    return passes_from(model, prep, turned, pose, timings)
 
 
 def search_wanted(best: NetworkPass, pose: PoseConfig) -> bool:
     """Whether ``rotation_search`` runs after the passes on src as given ended at ``best``: when
     they found no pose, or the share of its K_c matches that are RANSAC inliers is below
     ``pose.rotation_gate`` (1: always)."""
-    share = best.estimate.inlier_count / max(len(best.rows), 1)
-    return pose.rotation_gate >= 1 or not best.estimate.success or share < pose.rotation_gate
+    gate = pose.rotation_gate
+    return gate >= 1 or not best.estimate.success or best.inlier_share < gate
 
 
 def search_keeps(best: NetworkPass, turned: NetworkPass, pose: PoseConfig) -> bool:
