@@ -1,6 +1,6 @@
 # Pretrained model (issue 8): the shipped weights' training run. Every key is a field of
 # pipelines/train.py:TrainConfig. The choice of size and point count is measured in
-# docs/model-card.md (candidates A/B/C).
+# the v1 model card (candidates A/B/C), in the git history of docs/model-card.md.
 train_shards: runs/pretrained/shards/generated,runs/pretrained/shards/modelnet
 val_shards: runs/pretrained/shards/val
 model:

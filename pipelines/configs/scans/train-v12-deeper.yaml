@@ -3,7 +3,7 @@
 # The question: is the small model's size what holds the low-overlap K_c inliers at 0.17 from
 # v4 to v11, while more data and steps moved them little? New pairs: datagen-v12-mix-1024.yaml.
 # Session 13 ran it again after the machine was lost mid-run: 4,000 and 2,900 steps, on the two
-# 1,024-point mixes only; both took 86 minutes (13:21 to 14:47, 2026-12-18, docs/model-card.md).
+# 1,024-point mixes only; both took 86 minutes (13:21 to 14:47, 2026-12-18, docs/model-history.md).
 train_shards: runs/scans/shards/v11-mix-1024,runs/scans/shards/v12-mix-1024
 val_shards: runs/scans/shards/val-generated-turn90,runs/scans/shards/val-modelnet-turn90,runs/scans/shards/val-lowoverlap
 init_from: rocnet/weights/rocnet-small.pt
