@@ -13,4 +13,4 @@ rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/modelnet"
   --source modelnet_resampled "$data/modelnet40_normal_resampled_subset" source.split=test \
   pairs=58 track=false "$@"
 rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/bunny" \
-  --data real --source bunny "$data/bunny" pairs=8 track=false "$@"
+  --data real --source scans "$data/bunny" pairs=8 track=false "$@"

@@ -14,5 +14,5 @@ for schedule in "[1.0]" "[1.0,0.5,0.25]"; do
     --data partial_noise --source modelnet_resampled "$data/modelnet40_normal_resampled_subset" \
     source.split=test pairs=29 track=false "pose.icp_schedule=$schedule" "$@"
   rocnet evaluate --model "$model" --methods rocnet_icp fpfh_ransac_icp --out "$out/$tag-bunny" \
-    --data real --source bunny "$data/bunny" pairs=32 track=false "pose.icp_schedule=$schedule" "$@"
+    --data real --source scans "$data/bunny" pairs=32 track=false "pose.icp_schedule=$schedule" "$@"
 done

@@ -4,7 +4,7 @@ again from the run's own settings (they are seeded), so each row of its ``pairs.
 its pair's angle.
 
     python benchmarks/true_rotations.py runs/scans/suite-v4/bunny \\
-        data=real source.kind=bunny source.path=../shared/data/bunny pairs=32
+        data=real source.kind=scans source.path=../shared/data/bunny pairs=32
 """
 
 from __future__ import annotations

@@ -16,10 +16,11 @@ from pathlib import Path
 import numpy as np
 import webdataset as wds
 
-from datagen.pairs import Pair, ProtocolParams, make_pair, make_real_pair, turn_pair
+from datagen.pairs import Pair, ProtocolParams, make_pair, make_real_pair, scan_overlap, turn_pair
 from datagen.sources import SourceShape
 from rocnet.config import ModelConfig
 from rocnet.data import encode_sample
+from rocnet.geometry import apply_transform
 from rocnet.io import atomic_write
 from rocnet.registration import prepare
 
@@ -116,13 +117,24 @@ def shard_samples(
 
 
 def real_pair(shapes: list[SourceShape], index: int, rng, params: ProtocolParams) -> Pair:
-    """Scan ``index`` against the next scan of the source (cyclically), with their poses; the
-    target turned further by up to ``params.turn_deg``, as in ``make_pair``."""
+    """Scan ``index`` against another scan of the source that shares at least
+    ``params.min_overlap`` of the surface with it under their poses (``scan_overlap``), drawn at
+    random among them (from a generator spawned off ``rng``, so the pair's own draws do not
+    depend on how many there are); the target turned further by up to ``params.turn_deg``, as
+    in ``make_pair``. ``meta`` records the partner and the overlap."""
     a = shapes[index]
     others = [s for s in shapes[index + 1 :] + shapes[:index] if s.pose is not None]
     if a.pose is None or not others:
-        raise ValueError("protocol real needs at least two scans with poses (e.g. source bunny)")
-    b = others[0]
+        raise ValueError("protocol real needs at least two scans with poses (e.g. source scans)")
+    world = apply_transform(a.points, a.pose)
+    shared = [(s, scan_overlap(world, apply_transform(s.points, s.pose))) for s in others]
+    shared = [(s, o) for s, o in shared if o >= params.min_overlap]
+    if not shared:
+        raise ValueError(
+            f"scan {a.name}: no other scan shares params.min_overlap = {params.min_overlap:g} "
+            "of its surface"
+        )
+    b, overlap = shared[int(rng.spawn(1)[0].integers(len(shared)))]
     pair = make_real_pair(
         a.points,
         a.pose,
@@ -133,7 +145,7 @@ def real_pair(shapes: list[SourceShape], index: int, rng, params: ProtocolParams
         max_angle_deg=params.max_angle_deg,
         max_translation=params.max_translation,
     )
-    pair.meta["partner"] = b.name
+    pair.meta |= {"partner": b.name, "overlap": round(overlap, 4)}
     return turn_pair(pair, rng, params.turn_deg)
 
 

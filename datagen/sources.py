@@ -20,7 +20,8 @@ from datagen.shapes import FAMILIES, NUM_CATEGORIES, make_shape
 from rocnet.geometry import make_transform
 from rocnet.io import SUPPORTED, read_points
 
-SOURCE_KINDS = ("generated", "modelnet_h5", "modelnet_resampled", "folder", "bunny")
+# "scans": range scans with a Stanford .conf (``load_scans``); "bunny" is its first name.
+SOURCE_KINDS = ("generated", "modelnet_h5", "modelnet_resampled", "folder", "scans", "bunny")
 
 
 @dataclass
@@ -180,37 +181,59 @@ def load_folder(folder: str | Path):
     return shapes, skipped
 
 
-# -- Stanford Bunny ---------------------------------------------------------------------------
+# -- range scans with their alignment (the Stanford repository's .conf) -----------------------
 
 
-def bunny_pose(tx, ty, tz, qx, qy, qz, qw) -> np.ndarray:
-    """A bun.conf line's pose as the 4x4 map scan -> common frame: p_world = R^T p + t with
-    R = Rotation.from_quat([qx, qy, qz, qw]) (the convention measured in ../shared/data)."""
+def conf_pose(tx, ty, tz, qx, qy, qz, qw) -> np.ndarray:
+    """A ``bmesh`` line's pose as the 4x4 map scan -> common frame: p_world = R^T p + t with
+    R = Rotation.from_quat([qx, qy, qz, qw]) (the convention measured on bun.conf in
+    ../shared/data)."""
     r = Rotation.from_quat([qx, qy, qz, qw]).as_matrix()
     return make_transform(r.T, np.array([tx, ty, tz]))
 
 
-def load_bunny(folder: str | Path):
-    """The range scans listed in ``bun.conf`` that are present in ``folder``, with poses."""
-    folder = Path(folder)
+def conf_file(path: str | Path) -> Path:
+    """The alignment file of a scan set: ``path`` itself when it is a file, else the one
+    ``*.conf`` in the folder ``path`` (bun.conf, dragonStandRight.conf, ...)."""
+    path = Path(path)
+    if path.is_file():
+        return path
+    found = sorted(path.glob("*.conf"))
+    if len(found) != 1:
+        names = ", ".join(f.name for f in found)
+        what = f"{len(found)} .conf files ({names})" if found else "no *.conf"
+        raise ValueError(
+            f"{path}: scans need one alignment file (Stanford .conf: 'bmesh NAME tx ty tz qx qy "
+            f"qz qw' per scan), found {what}; name the one to use as the path"
+        )
+    return found[0]
+
+
+def load_scans(path: str | Path):
+    """Range scans of one object with their poses: the ``bmesh`` lines of a Stanford .conf
+    (``conf_file``) whose scans are present beside it, each a ``SourceShape`` with ``pose``."""
+    conf = conf_file(path)
     shapes, skipped = [], []
-    for line in _read_lines(folder / "bun.conf"):
+    for n, line in enumerate(_read_lines(conf), 1):
         parts = line.split()
-        if parts[0] != "bmesh" or len(parts) != 9:
-            continue
-        name, values = parts[1], [float(v) for v in parts[2:]]
-        path = folder / name
-        if not path.is_file():
-            skipped.append((name, "listed in bun.conf but not present"))
+        if parts[0] != "bmesh":
             continue
         try:
-            pts = read_points(path)
+            if len(parts) != 9:
+                raise ValueError(f"{len(parts) - 2} numbers, not 7")
+            pose = conf_pose(*(float(v) for v in parts[2:]))
         except ValueError as e:
-            skipped.append((name, str(e)))
+            raise ValueError(f"{conf}: line {n}: bad bmesh line ({e}): {line!r}") from None
+        scan = conf.parent / parts[1]
+        if not scan.is_file():
+            skipped.append((parts[1], f"listed in {conf.name} but not present"))
             continue
-        shapes.append(
-            SourceShape(pts.astype(np.float32), Path(name).stem, 0, "bunny", bunny_pose(*values))
-        )
+        try:
+            pts = read_points(scan)
+        except ValueError as e:
+            skipped.append((parts[1], str(e)))
+            continue
+        shapes.append(SourceShape(pts.astype(np.float32), Path(parts[1]).stem, 0, conf.stem, pose))
     return shapes, skipped
 
 
@@ -273,4 +296,4 @@ def load_source(kind: str, path: str | None = None, split: str = "train", **opti
         return load_modelnet_resampled(path, split)
     if kind == "folder":
         return load_folder(path)
-    return load_bunny(path)
+    return load_scans(path)

@@ -4,7 +4,7 @@ same test pairs in the same run, spread over Ray actors; metrics, a report, an M
     rocnet evaluate --model models:/rocnet@candidate --data runs/demo/shards/test
     rocnet evaluate --model models:/rocnet/3 --data partial_noise,low_overlap \\
         --source modelnet_resampled /data/modelnet40_normal_resampled --methods rocnet icp
-    rocnet evaluate --model ckpt.pt --data real --source bunny ../shared/data/bunny
+    rocnet evaluate --model ckpt.pt --data real --source scans ../shared/data/bunny
 
 ``--data`` is a shard folder (or several, comma-separated, or a list file of URLs), or protocol
 names for pairs generated on the fly from ``--source`` (``eval_pairs``). The pairs are scored on

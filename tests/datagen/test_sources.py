@@ -10,16 +10,17 @@ from scipy.spatial import cKDTree
 from datagen.pairs import ProtocolParams, make_real_pair
 from datagen.shards import real_pair
 from datagen.sources import (
-    load_bunny,
     load_folder,
     load_generated,
     load_modelnet_h5,
     load_modelnet_resampled,
+    load_scans,
     load_source,
     rotational_symmetry,
     unseen_categories,
 )
 from rocnet.geometry import apply_transform
+from tests.helpers import write_scan_set
 
 SHARED = Path(__file__).resolve().parents[3] / "shared" / "data"
 needs_shared = pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/data is absent")
@@ -101,7 +102,7 @@ def test_unknown_source_and_missing_path_are_clear_errors(tmp_path):
 
 @needs_shared
 def test_bunny_scans_agree_after_alignment():
-    scans, _ = load_bunny(SHARED / "bunny")
+    scans, _ = load_scans(SHARED / "bunny")
     a, b = {s.name: s for s in scans}["bun000"], {s.name: s for s in scans}["bun045"]
     world_a, world_b = apply_transform(a.points, a.pose), apply_transform(b.points, b.pose)
     d, _ = cKDTree(world_b).query(world_a)
@@ -116,7 +117,7 @@ def test_bunny_scans_agree_after_alignment():
 
 @needs_shared
 def test_real_scan_pairs_turn_further_with_turn_deg_and_keep_their_matches():
-    scans, _ = load_bunny(SHARED / "bunny")
+    scans, _ = load_scans(SHARED / "bunny")
     shapes = [s for s in scans if s.name in ("bun000", "bun045")]
     plain = real_pair(shapes, 0, np.random.default_rng(3), ProtocolParams(num_points=1024))
     turned = real_pair(
@@ -129,3 +130,52 @@ def test_real_scan_pairs_turn_further_with_turn_deg_and_keep_their_matches():
     gap = np.linalg.norm(moved - turned.tgt[turned.corr[:, 1]], axis=1)
     assert gap.max() <= turned.meta["match_radius"] * (1 + 1e-6)
     assert not np.allclose(plain.transform, turned.transform, atol=1e-3)
+
+
+def test_scans_of_any_object_load_from_their_stanford_conf(tmp_path):
+    poses = write_scan_set(tmp_path / "thing")
+    for where in (tmp_path / "thing", tmp_path / "thing" / "thing.conf"):
+        scans, skipped = load_source("scans", str(where))
+        assert [s.name for s in scans] == ["view0", "view1", "view2"] and not skipped
+        for scan, pose in zip(scans, poses, strict=True):
+            np.testing.assert_allclose(scan.pose, pose, atol=1e-6)
+    world = [apply_transform(s.points, s.pose) for s in scans]
+    d, _ = cKDTree(world[1]).query(world[0])
+    assert np.median(d) < 1e-4  # the two near views coincide where they overlap
+
+
+def test_scan_sets_without_one_good_conf_are_refused_by_name(tmp_path):
+    write_scan_set(tmp_path / "two")
+    (tmp_path / "two" / "other.conf").write_text("bmesh view0.ply 0 0 0 0 0 0 1\n")
+    with pytest.raises(ValueError, match=r"2 \.conf files \(other.conf, thing.conf\)"):
+        load_scans(tmp_path / "two")
+    (tmp_path / "none").mkdir()
+    with pytest.raises(ValueError, match="none: scans need one alignment file.*found no"):
+        load_scans(tmp_path / "none")
+    (tmp_path / "two" / "other.conf").write_text("bmesh view0.ply 0 0 0 0 0 1\n")
+    with pytest.raises(ValueError, match=r"other.conf: line 1: bad bmesh line \(6 numbers, not 7"):
+        load_scans(tmp_path / "two" / "other.conf")
+
+
+def test_real_pairs_are_made_only_of_scans_that_overlap(tmp_path):
+    """Views 40 degrees apart share most of what they see; the view opposite shares little.
+    Each scan is paired with one that shares at least min_overlap, never the opposite view."""
+    write_scan_set(tmp_path / "thing")
+    scans, _ = load_scans(tmp_path / "thing")
+    params = ProtocolParams(num_points=512)
+    partners = set()
+    for i in range(8):
+        pair = real_pair(scans, 0, np.random.default_rng(i), params)
+        partners.add(pair.meta["partner"])
+        assert pair.meta["overlap"] >= params.min_overlap
+        moved = apply_transform(pair.src[pair.corr[:, 0]], pair.transform)
+        gap = np.linalg.norm(moved - pair.tgt[pair.corr[:, 1]], axis=1)
+        assert len(pair.corr) > 50 and gap.max() <= pair.meta["match_radius"] * (1 + 1e-6)
+    assert partners == {"view1"}
+    with pytest.raises(ValueError, match="scan view2: no other scan shares"):
+        real_pair(scans, 2, np.random.default_rng(0), params)
+    loose = ProtocolParams(num_points=512, min_overlap=0.0)
+    partners = {
+        real_pair(scans, 0, np.random.default_rng(i), loose).meta["partner"] for i in range(16)
+    }
+    assert partners == {"view1", "view2"}  # drawn among all that share enough

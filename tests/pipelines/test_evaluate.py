@@ -31,7 +31,7 @@ from rocnet.io import write_points
 from rocnet.model import save_checkpoint
 from rocnet.registry import log_and_register, resolve, use_experiment
 from rocnet.report import rotation_table
-from tests.helpers import TINY
+from tests.helpers import TINY, write_scan_set
 
 # Slow: a real local Ray with evaluator actors and MLflow runs.
 # `pytest -m 'not slow'` skips them for a quick loop.
@@ -363,6 +363,27 @@ def test_pairs_a_shape_cannot_make_are_skipped_and_reported_not_fatal():
     skipped = manifest["skipped_pairs"]
     assert len(made) + len(skipped) == 4
     assert all("virtual_scan" in name and "points" in why for name, why in skipped)
+
+
+def test_real_scans_of_a_new_object_are_paired_where_they_overlap(tmp_path):
+    """`--data real --source scans FOLDER` on a scan set with its own .conf: each scan is paired
+    with one that shares enough of the surface, with the overlap recorded; a scan that shares
+    too little with every other (the opposite view) is skipped, and says why."""
+    from pipelines.cli import parse_args
+    from pipelines.evaluate import cli_overrides
+
+    write_scan_set(tmp_path / "thing")
+    argv = ["evaluate", "--data", "real", "--source", "scans", str(tmp_path / "thing"), "pairs=6"]
+    cfg = load_config(EvalConfig, None, cli_overrides(parse_args(argv)))
+    pairs, manifest = generated_pairs(cfg)
+    made = list(pairs)
+    # Pairs 0 to 5 start at views 0, 1, 2, 0, 1, 2; views 0 and 1 are each other's partner.
+    assert [p.id for p in made] == ["real:view0:0", "real:view1:1", "real:view0:3", "real:view1:4"]
+    assert [p.meta["partner"] for p in made] == ["view1", "view0", "view1", "view0"]
+    assert all(p.meta["overlap"] >= cfg.params.min_overlap for p in made)
+    skipped = manifest["skipped_pairs"]
+    assert [name for name, _ in skipped] == ["real:view2:2", "real:view2:5"]
+    assert all("view2: no other scan shares" in why for _, why in skipped)
 
 
 def test_a_gpu_asked_of_a_cluster_without_one_is_a_clear_error(registry):

@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from datagen.pairs import make_pair
-from datagen.sources import load_bunny, load_generated
+from datagen.sources import load_generated, load_scans
 from rocnet import register
 from rocnet.evaluation import EvalPair, inlier_ratio, relative_recalls
 from rocnet.geometry import object_radius
@@ -43,7 +43,7 @@ def test_a_voxel_grid_keeps_one_point_per_cell_and_evens_the_density():
 
 @needs_shared
 def test_full_resolution_scans_in_metres_are_registered_with_an_even_subsample():
-    scans = {s.name: s for s in load_bunny(SHARED / "bunny")[0]}
+    scans = {s.name: s for s in load_scans(SHARED / "bunny")[0]}
     a, b = scans["bun000"], scans["bun045"]
     assert len(a.points) > 30000 and len(b.points) > 30000
     rng = np.random.default_rng(0)
