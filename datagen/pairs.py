@@ -51,8 +51,11 @@ PROTOCOLS = (
 )
 
 
-# "real": a pair of real scans of one object with their true poses (``make_real_pair``).
-ALL_PROTOCOLS = (*PROTOCOLS, "real")
+# "real": a pair of real scans of one object with their true poses (``make_real_pair``);
+# "real_low_overlap": the same pair with each cloud then cut by its own random plane to
+# ``keep_ratio``, as ``low_overlap_independent`` cuts synthetic ones.
+REAL_PROTOCOLS = ("real", "real_low_overlap")
+ALL_PROTOCOLS = (*PROTOCOLS, *REAL_PROTOCOLS)
 
 
 @dataclass(frozen=True)
@@ -228,21 +231,32 @@ def make_real_pair(
     match_radius_ratio: float = 0.02,
     max_angle_deg: float = 0.0,
     max_translation: float = 0.0,
+    keep_ratio: float = 1.0,
 ) -> Pair:
     """Two real scans with their poses (scan -> common frame): src from A, tgt from B moved by
     a random pose (up to ``max_angle_deg`` per axis and ``max_translation`` times the source's
     radius; none by default), the true transform ``T_random @ inv(P_B) @ P_A``, both subsampled
     to ``num_points``; ground truth by mutual nearest neighbour under ``match_radius_ratio``
-    times the source's radius."""
+    times the source's radius. With ``keep_ratio`` < 1 (protocol ``real_low_overlap``) each
+    cloud is then cut by its own random plane to that share of its points, and
+    ``meta["kept_overlap"]`` is what the two cut clouds share (``scan_overlap``)."""
     src = scan_a[rng.choice(len(scan_a), min(num_points, len(scan_a)), replace=False)]
     tgt = scan_b[rng.choice(len(scan_b), min(num_points, len(scan_b)), replace=False)]
     radius = object_radius(src)
     moved = random_pose(rng, max_angle_deg, max_translation * radius)
     tgt = apply_transform(tgt, moved)
     transform = moved @ np.linalg.inv(pose_b) @ pose_a
+    protocol, meta = "real", {}
+    if keep_ratio < 1:
+        protocol = "real_low_overlap"
+        n_s, n_t = _random_direction(rng), _random_direction(rng)
+        src = src[plane_crop(src, n_s, int(round(keep_ratio * len(src))))]
+        tgt = tgt[plane_crop(tgt, n_t, int(round(keep_ratio * len(tgt))))]
+        meta["crop_normals"] = [n_s.round(6).tolist(), n_t.round(6).tolist()]
+        meta["kept_overlap"] = round(scan_overlap(apply_transform(src, transform), tgt), 4)
     corr = mutual_nearest(src, tgt, transform, match_radius_ratio * radius)
-    meta = {"protocol": "real", "match_radius": float(match_radius_ratio * radius)}
-    return Pair(src=src, tgt=tgt, transform=transform, corr=corr, protocol="real", meta=meta)
+    meta |= {"protocol": protocol, "match_radius": float(match_radius_ratio * radius)}
+    return Pair(src=src, tgt=tgt, transform=transform, corr=corr, protocol=protocol, meta=meta)
 
 
 # -- virtual scans ------------------------------------------------------------------------------

@@ -16,7 +16,15 @@ from pathlib import Path
 import numpy as np
 import webdataset as wds
 
-from datagen.pairs import Pair, ProtocolParams, make_pair, make_real_pair, scan_overlap, turn_pair
+from datagen.pairs import (
+    REAL_PROTOCOLS,
+    Pair,
+    ProtocolParams,
+    make_pair,
+    make_real_pair,
+    scan_overlap,
+    turn_pair,
+)
 from datagen.sources import SourceShape
 from rocnet.config import ModelConfig
 from rocnet.data import encode_sample
@@ -71,7 +79,7 @@ def pair_sample(pair: Pair, shape: SourceShape, cfg: ModelConfig, key: str, seed
     shape (src's frame: the protocols move only the target); real scans do not."""
     prep = prepare(pair.src, pair.tgt, cfg)
     arrays = {
-        "shape.npy": None if pair.protocol == "real" else shape_sample(shape.points, seed),
+        "shape.npy": None if pair.protocol in REAL_PROTOCOLS else shape_sample(shape.points, seed),
         "src.npy": pair.src,
         "tgt.npy": pair.tgt,
         "src_normals.npy": prep.src_normals,
@@ -105,8 +113,8 @@ def shard_samples(
         shape = shapes[item.shape]
         rng = np.random.default_rng([base, j])
         try:
-            if item.protocol == "real":
-                pair = real_pair(shapes, item.shape, rng, params)
+            if item.protocol in REAL_PROTOCOLS:
+                pair = real_pair(shapes, item.shape, rng, params, item.protocol)
             else:
                 pair = make_pair(shape.points, item.protocol, rng, params)
         except ValueError as e:
@@ -116,12 +124,15 @@ def shard_samples(
     return samples, skipped
 
 
-def real_pair(shapes: list[SourceShape], index: int, rng, params: ProtocolParams) -> Pair:
+def real_pair(
+    shapes: list[SourceShape], index: int, rng, params: ProtocolParams, protocol: str = "real"
+) -> Pair:
     """Scan ``index`` against another scan of the source that shares at least
     ``params.min_overlap`` of the surface with it under their poses (``scan_overlap``), drawn at
     random among them (from a generator spawned off ``rng``, so the pair's own draws do not
     depend on how many there are); the target turned further by up to ``params.turn_deg``, as
-    in ``make_pair``. ``meta`` records the partner and the overlap."""
+    in ``make_pair``. ``meta`` records the partner and the overlap. ``real_low_overlap`` cuts
+    both clouds to ``params.keep_ratio`` (``make_real_pair``)."""
     a = shapes[index]
     others = [s for s in shapes[index + 1 :] + shapes[:index] if s.pose is not None]
     if a.pose is None or not others:
@@ -144,6 +155,7 @@ def real_pair(shapes: list[SourceShape], index: int, rng, params: ProtocolParams
         params.num_points,
         max_angle_deg=params.max_angle_deg,
         max_translation=params.max_translation,
+        keep_ratio=params.keep_ratio if protocol == "real_low_overlap" else 1.0,
     )
     pair.meta |= {"partner": b.name, "overlap": round(overlap, 4)}
     return turn_pair(pair, rng, params.turn_deg)

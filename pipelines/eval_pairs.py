@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datagen.pairs import ALL_PROTOCOLS, make_pair
+from datagen.pairs import ALL_PROTOCOLS, REAL_PROTOCOLS, make_pair
 from datagen.shards import real_pair, shape_sample
 from datagen.sources import load_shapes
 from rocnet.config import config_hash, config_to_dict
@@ -94,8 +94,8 @@ def generated_pairs(cfg) -> tuple[Iterator[EvalPair], dict]:
                 rng = np.random.default_rng([cfg.seed, k, i])
                 j = i % len(shapes)
                 try:
-                    if protocol == "real":
-                        pair = real_pair(shapes, j, rng, cfg.params)
+                    if protocol in REAL_PROTOCOLS:
+                        pair = real_pair(shapes, j, rng, cfg.params, protocol)
                     else:
                         pair = make_pair(shapes[j].points, protocol, rng, cfg.params)
                 except ValueError as e:  # this shape cannot make this pair: recorded, skipped
@@ -109,7 +109,9 @@ def generated_pairs(cfg) -> tuple[Iterator[EvalPair], dict]:
                     pair.transform,
                     pair.corr,
                     pair.meta,
-                    None if protocol == "real" else shape_sample(shapes[j].points, cfg.seed),
+                    None
+                    if protocol in REAL_PROTOCOLS
+                    else shape_sample(shapes[j].points, cfg.seed),
                 )
 
     return pairs(), manifest

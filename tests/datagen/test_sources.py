@@ -179,3 +179,19 @@ def test_real_pairs_are_made_only_of_scans_that_overlap(tmp_path):
         real_pair(scans, 0, np.random.default_rng(i), loose).meta["partner"] for i in range(16)
     }
     assert partners == {"view1", "view2"}  # drawn among all that share enough
+
+
+def test_real_low_overlap_cuts_each_scan_by_its_own_plane(tmp_path):
+    write_scan_set(tmp_path / "thing")
+    scans, _ = load_scans(tmp_path / "thing")
+    params = ProtocolParams(num_points=512)
+    whole = real_pair(scans, 0, np.random.default_rng(3), params)
+    cut = real_pair(scans, 0, np.random.default_rng(3), params, "real_low_overlap")
+    assert cut.protocol == cut.meta["protocol"] == "real_low_overlap"
+    assert len(cut.src) == len(cut.tgt) == round(params.keep_ratio * 512)
+    assert cut.meta["kept_overlap"] < whole.meta["overlap"] == cut.meta["overlap"]
+    assert len(cut.corr) < len(whole.corr)
+    moved = apply_transform(cut.src[cut.corr[:, 0]], cut.transform)
+    gap = np.linalg.norm(moved - cut.tgt[cut.corr[:, 1]], axis=1)
+    assert gap.max() <= cut.meta["match_radius"] * (1 + 1e-6)
+    np.testing.assert_allclose(cut.transform, whole.transform)  # the same pair, then cut
