@@ -1,5 +1,6 @@
 # Pretrained model (issue 8), training pairs 1/2: generated shapes, a mix of protocols at
-# 512 points per cloud (cropped to 384; trained small, applied at 768 - see the v1 model card in the git history of docs/model-card.md).
+# 512 points per cloud (cropped to 384; trained small, applied at 768 - see the v1 model card,
+# in the git history of docs/model-card.md).
 source:
   kind: generated
   count: 480
