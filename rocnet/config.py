@@ -122,8 +122,9 @@ class PoseConfig:
     min_fitness: float = 0.4
     min_match_inliers: float = 0.3
     # Try src also in the other 23 orientations of a cube (the octahedral group): for scans whose
-    # relative rotation may be beyond the model's training range. About 24 times the network and
-    # RANSAC time (docs/method.md, "Rotations").
+    # relative rotation may be beyond the model's training range, and only those: within it the
+    # turned twins it finds lose pairs (12 of the scan suite's 270). About 24 times the network
+    # and RANSAC time where it runs (docs/method.md, "Rotations").
     rotation_search: bool = False
     # ... where the best searched orientation's pose (after its network passes) replaces the pose
     # of src as given only with more than this many times its RANSAC inliers: a symmetric twin
