@@ -4,7 +4,8 @@
 #   - virtual scans of the ModelNet40 subset's test split and of unseen generated shapes, of
 #     both families (primitive-built and, since session 18, organic: datagen/shapes.py),
 #   - low overlap with independent sampling, and partial + noise (the PRNet-style protocol),
-#   - the real bun000 <-> bun045 pair, both directions, 16 subsample and pose draws each.
+#   - the real bun000 <-> bun045 pair, both directions, 16 subsample and pose draws each, whole
+#     and (since session 24) with each scan cut by its own plane to 70% (real_low_overlap).
 #   bash benchmarks/scan_suite.sh MODEL OUT_DIR [extra evaluate key=value ...]
 # ROCNET_METHODS="rocnet rocnet_icp" runs only those (e.g. a second candidate on the same pairs).
 set -euo pipefail
@@ -28,4 +29,4 @@ rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/modelnet"
   --source modelnet_resampled "$data/modelnet40_normal_resampled_subset" source.split=test \
   pairs=58 track=false "$@"
 rocnet evaluate --model "$model" --methods "${methods[@]}" --out "$out/bunny" \
-  --data real --source scans "$data/bunny" pairs=32 track=false "$@"
+  --data real,real_low_overlap --source scans "$data/bunny" pairs=32 track=false "$@"
