@@ -26,7 +26,10 @@ from rocnet.pretrained import WEIGHTS, pretrained_path
 
 # Where runs and models go when neither MLFLOW_TRACKING_URI nor a job's config says otherwise.
 DEFAULT_TRACKING_URI = "sqlite:///runs/mlruns.db"
-PIP_REQUIREMENTS = ("torch", "numpy", "scipy", "open3d", "mlflow", "pyyaml")
+# What a registered model needs where it is loaded: MLflow's client side (mlflow-skinny, whose
+# pyfunc imports pandas), not the tracking server's Flask, SQLAlchemy, pyarrow and scikit-learn
+# that the full mlflow package pulls in. Pinned to the versions of the logging environment.
+PIP_REQUIREMENTS = ("torch", "numpy", "scipy", "open3d", "mlflow-skinny", "pandas", "pyyaml")
 
 
 def sqlite_file(uri: str) -> Path:
