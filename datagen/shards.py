@@ -107,14 +107,14 @@ def shard_samples(
     cfg: ModelConfig,
 ) -> tuple[list[dict], list[tuple[str, str]]]:
     """The encoded samples of shard ``index``, and the items skipped with their reasons."""
-    samples, skipped = [], []
+    samples, skipped, overlaps = [], [], {}  # overlaps: of real scan pairs, each measured once
     base = shard_seed(seed, index)
     for j, item in enumerate(items):
         shape = shapes[item.shape]
         rng = np.random.default_rng([base, j])
         try:
             if item.protocol in REAL_PROTOCOLS:
-                pair = real_pair(shapes, item.shape, rng, params, item.protocol)
+                pair = real_pair(shapes, item.shape, rng, params, item.protocol, overlaps)
             else:
                 pair = make_pair(shape.points, item.protocol, rng, params)
         except ValueError as e:
@@ -125,20 +125,33 @@ def shard_samples(
 
 
 def real_pair(
-    shapes: list[SourceShape], index: int, rng, params: ProtocolParams, protocol: str = "real"
+    shapes: list[SourceShape],
+    index: int,
+    rng,
+    params: ProtocolParams,
+    protocol: str = "real",
+    overlaps: dict[tuple[int, int], float] | None = None,
 ) -> Pair:
     """Scan ``index`` against another scan of the source that shares at least
     ``params.min_overlap`` of the surface with it under their poses (``scan_overlap``), drawn at
     random among them (from a generator spawned off ``rng``, so the pair's own draws do not
     depend on how many there are); the target turned further by up to ``params.turn_deg``, as
     in ``make_pair``. ``meta`` records the partner and the overlap. ``real_low_overlap`` cuts
-    both clouds to ``params.keep_ratio`` (``make_real_pair``)."""
+    both clouds to ``params.keep_ratio`` (``make_real_pair``). ``overlaps`` (scan index pair ->
+    overlap), kept by a caller that makes many pairs, measures each scan pair once."""
     a = shapes[index]
-    others = [s for s in shapes[index + 1 :] + shapes[:index] if s.pose is not None]
+    others = [
+        j for j in (*range(index + 1, len(shapes)), *range(index)) if shapes[j].pose is not None
+    ]
     if a.pose is None or not others:
         raise ValueError("protocol real needs at least two scans with poses (e.g. source scans)")
-    world = apply_transform(a.points, a.pose)
-    shared = [(s, scan_overlap(world, apply_transform(s.points, s.pose))) for s in others]
+    overlaps = {} if overlaps is None else overlaps
+    missing = [j for j in others if (index, j) not in overlaps]
+    world = apply_transform(a.points, a.pose) if missing else None
+    for j in missing:
+        b = shapes[j]
+        overlaps[index, j] = scan_overlap(world, apply_transform(b.points, b.pose))
+    shared = [(shapes[j], overlaps[index, j]) for j in others]
     shared = [(s, o) for s, o in shared if o >= params.min_overlap]
     if not shared:
         raise ValueError(

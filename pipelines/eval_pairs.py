@@ -89,13 +89,14 @@ def generated_pairs(cfg) -> tuple[Iterator[EvalPair], dict]:
     }
 
     def pairs():
+        overlaps: dict = {}  # of real scan pairs, each measured once (real_pair)
         for k, protocol in enumerate(protocols):
             for i in range(cfg.pairs):
                 rng = np.random.default_rng([cfg.seed, k, i])
                 j = i % len(shapes)
                 try:
                     if protocol in REAL_PROTOCOLS:
-                        pair = real_pair(shapes, j, rng, cfg.params, protocol)
+                        pair = real_pair(shapes, j, rng, cfg.params, protocol, overlaps)
                     else:
                         pair = make_pair(shapes[j].points, protocol, rng, cfg.params)
                 except ValueError as e:  # this shape cannot make this pair: recorded, skipped
