@@ -195,3 +195,18 @@ def test_real_low_overlap_cuts_each_scan_by_its_own_plane(tmp_path):
     gap = np.linalg.norm(moved - cut.tgt[cut.corr[:, 1]], axis=1)
     assert gap.max() <= cut.meta["match_radius"] * (1 + 1e-6)
     np.testing.assert_allclose(cut.transform, whole.transform)  # the same pair, then cut
+
+
+def test_real_pairs_made_with_a_kept_overlaps_table_are_the_same_pairs(tmp_path):
+    """The evaluator and datagen keep the scan pairs' overlaps across the pairs they make;
+    the pairs are those made without it, and each scan pair is measured once."""
+    write_scan_set(tmp_path / "thing")
+    scans, _ = load_scans(tmp_path / "thing")
+    params, overlaps = ProtocolParams(num_points=256), {}
+    for i in range(4):
+        kept = real_pair(scans, i % 2, np.random.default_rng(i), params, overlaps=overlaps)
+        fresh = real_pair(scans, i % 2, np.random.default_rng(i), params)
+        np.testing.assert_array_equal(kept.src, fresh.src)
+        np.testing.assert_array_equal(kept.tgt, fresh.tgt)
+        assert kept.meta == fresh.meta
+    assert sorted(overlaps) == [(0, 1), (0, 2), (1, 0), (1, 2)]
