@@ -21,6 +21,9 @@ under a radius.
   degrees apart, each view sampled from its own half of the source points with a scanner's
   density (falling with depth, thinning at grazing angles), noise along the view ray and a few
   outliers; ground truth by mutual nearest neighbours.
+- ``virtual_scan_low_overlap``: two virtual scans, each then cut by its own random plane to
+  ``keep_ratio`` of its points, as ``low_overlap`` cuts whole clouds: a scanner whose field of
+  view holds only part of the object, and what ``real_low_overlap`` does to real scans.
 """
 
 from __future__ import annotations
@@ -48,6 +51,7 @@ PROTOCOLS = (
     "low_overlap",
     "low_overlap_independent",
     "virtual_scan",
+    "virtual_scan_low_overlap",
 )
 
 
@@ -177,6 +181,8 @@ def _protocol_pair(
 ) -> Pair:
     if protocol == "virtual_scan":
         return virtual_scan_pair(points, rng, p)
+    if protocol == "virtual_scan_low_overlap":
+        return virtual_scan_pair(points, rng, p, keep_ratio=p.keep_ratio)
     independent = protocol in ("independent", "low_overlap_independent")
     need = 2 * p.num_points if independent else p.num_points
     if len(points) < need:
@@ -314,7 +320,9 @@ def scan_view(
     return out
 
 
-def virtual_scan_pair(points: np.ndarray, rng: np.random.Generator, p: ProtocolParams) -> Pair:
+def virtual_scan_pair(
+    points: np.ndarray, rng: np.random.Generator, p: ProtocolParams, keep_ratio: float = 1.0
+) -> Pair:
     """Two virtual range scans of one object (``points``: a dense (P, 3) surface sample).
 
     The object's points are split into two random halves, one per view, so no point of src
@@ -323,11 +331,18 @@ def virtual_scan_pair(points: np.ndarray, rng: np.random.Generator, p: ProtocolP
     draws ``num_points`` of its half from it (``scan_view``). Camera pairs that share less than
     ``min_overlap`` are drawn again. ``meta["overlap"]`` is the share of the surface seen by
     both cameras, |V1 & V2| / min(|V1|, |V2|) over the dense sample.
+
+    With ``keep_ratio`` < 1 (protocol ``virtual_scan_low_overlap``) each view draws
+    ``num_points / keep_ratio`` returns and is then cut by its own random plane to
+    ``num_points`` (``plane_crop``); ``meta["kept_overlap"]`` is what the two cut views share
+    (``scan_overlap``).
     """
-    if len(points) < 4 * p.num_points:
-        raise ValueError(
-            f"shape has {len(points)} points, protocol virtual_scan needs {4 * p.num_points}"
-        )
+    if not 0 < keep_ratio <= 1:
+        raise ValueError(f"keep_ratio must be in (0, 1], got {keep_ratio}")
+    count = int(np.ceil(p.num_points / keep_ratio))
+    protocol = "virtual_scan" if keep_ratio == 1 else "virtual_scan_low_overlap"
+    if len(points) < 4 * count:
+        raise ValueError(f"shape has {len(points)} points, protocol {protocol} needs {4 * count}")
     points = np.asarray(points, dtype=np.float64)
     centre = points.mean(0)
     radius = object_radius(points)
@@ -345,7 +360,7 @@ def virtual_scan_pair(points: np.ndarray, rng: np.random.Generator, p: ProtocolP
             continue
         try:
             views = [
-                scan_view(points, normals, s[half[s] == own], c, p.num_points, rng, p)
+                scan_view(points, normals, s[half[s] == own], c, count, rng, p)
                 for s, c, own in zip(seen, cams, (True, False), strict=True)
             ]
         except ValueError:  # a camera that sees too little of its half: draw the pair again
@@ -353,14 +368,20 @@ def virtual_scan_pair(points: np.ndarray, rng: np.random.Generator, p: ProtocolP
         break
     else:
         raise ValueError(
-            f"no camera pair with overlap >= {p.min_overlap} and {p.num_points} visible "
+            f"no camera pair with overlap >= {p.min_overlap} and {count} visible "
             "points per view in 10 draws"
         )
+    meta: dict = {}
+    if keep_ratio < 1:
+        cuts = [_random_direction(rng) for _ in views]
+        views = [v[plane_crop(v, n, p.num_points)] for v, n in zip(views, cuts, strict=True)]
+        meta["crop_normals"] = [n.round(6).tolist() for n in cuts]
+        meta["kept_overlap"] = round(scan_overlap(*views), 4)
     transform = random_pose(rng, p.max_angle_deg, p.max_translation)
     src, tgt = views[0], apply_transform(views[1], transform)
     corr = mutual_nearest(src, tgt, transform, p.match_radius * radius)
-    meta = {
-        "protocol": "virtual_scan",
+    meta |= {
+        "protocol": protocol,
         "view_angle_deg": round(float(angle), 3),
         "overlap": round(float(overlap), 4),
         "cameras": [np.round(c, 6).tolist() for c in cams],
@@ -368,6 +389,4 @@ def virtual_scan_pair(points: np.ndarray, rng: np.random.Generator, p: ProtocolP
         "outlier_ratio": p.outlier_ratio,
         "match_radius": p.match_radius * float(radius),
     }
-    return Pair(
-        src=src, tgt=tgt, transform=transform, corr=corr, protocol="virtual_scan", meta=meta
-    )
+    return Pair(src=src, tgt=tgt, transform=transform, corr=corr, protocol=protocol, meta=meta)

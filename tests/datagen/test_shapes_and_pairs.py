@@ -77,7 +77,7 @@ def correspondence_error(pair):
     return np.linalg.norm(moved - pair.tgt[pair.corr[:, 1]], axis=1)
 
 
-@pytest.mark.parametrize("protocol", [p for p in PROTOCOLS if p != "virtual_scan"])
+@pytest.mark.parametrize("protocol", [p for p in PROTOCOLS if not p.startswith("virtual_scan")])
 def test_pairs_follow_the_protocol_and_their_correspondences_are_right(protocol):
     rng = np.random.default_rng(0)
     p = ProtocolParams()

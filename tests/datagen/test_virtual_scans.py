@@ -78,6 +78,40 @@ def test_noise_lies_along_the_view_ray_and_outliers_are_a_small_share():
     assert 0.03 < off.mean() < 0.15
 
 
+def test_cut_views_are_whole_views_cut_by_a_plane_and_share_less():
+    """virtual_scan_low_overlap with keep_ratio 0.7 at 512 points draws the same cameras and
+    the same 732 returns per view as virtual_scan at 732 points (one seed), then keeps the 512
+    of each view furthest along its own random normal; the truth holds under the pose."""
+    p = ProtocolParams(num_points=512, keep_ratio=0.7)
+    points = make_shape(4, 3, num_points=16384, family="organic").points
+    kept, whole_overlap = [], []
+    for seed in range(6):
+        cut = make_pair(points, "virtual_scan_low_overlap", np.random.default_rng(seed), p)
+        whole = make_pair(
+            points, "virtual_scan", np.random.default_rng(seed), ProtocolParams(num_points=732)
+        )
+        assert cut.protocol == cut.meta["protocol"] == "virtual_scan_low_overlap"
+        assert cut.src.shape == cut.tgt.shape == (512, 3)
+        assert cut.meta["cameras"] == whole.meta["cameras"]
+        views = whole.src, apply_transform(whole.tgt, np.linalg.inv(whole.transform))
+        cuts = cut.src, apply_transform(cut.tgt, np.linalg.inv(cut.transform))
+        for view, cloud, normal in zip(views, cuts, cut.meta["crop_normals"], strict=True):
+            side = (view - view.mean(0)) @ np.asarray(normal)
+            furthest = view[np.sort(np.argsort(-side)[:512])]
+            np.testing.assert_allclose(np.sort(cloud, axis=0), np.sort(furthest, axis=0), atol=1e-5)
+        moved = apply_transform(cut.src[cut.corr[:, 0]], cut.transform)
+        err = np.linalg.norm(moved - cut.tgt[cut.corr[:, 1]], axis=1)
+        assert err.max() < cut.meta["match_radius"]
+        kept.append(cut.meta["kept_overlap"])
+        whole_overlap.append(whole.meta["overlap"])
+    assert 0 < np.median(kept) < np.median(whole_overlap)
+
+
+def test_the_cut_share_must_be_a_share():
+    with pytest.raises(ValueError, match="keep_ratio"):
+        virtual_scan_pair(unit_sphere(8192), np.random.default_rng(0), ProtocolParams(), 1.5)
+
+
 def test_a_sample_too_sparse_for_two_views_is_refused():
     with pytest.raises(ValueError, match="virtual_scan needs"):
         make_pair(unit_sphere(1000), "virtual_scan", np.random.default_rng(0))
