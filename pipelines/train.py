@@ -308,6 +308,13 @@ def main(args: argparse.Namespace) -> int:
         from pipelines.ray_train import train_on_ray  # imports this module: not at the top
 
         return train_on_ray(args.config, args.override, args.resume, args.nproc, args.gpu)
+    # The local processes read the config and shards this one sees: refuse a bad config or a
+    # missing shard folder here, in one line, before torchrun starts (Ray workers may see
+    # storage this process does not, so --ray leaves the check to them).
+    cfg = load_config(TrainConfig, args.config, args.override)
+    for spec in (cfg.train_shards, cfg.val_shards):
+        if spec:
+            shard_urls(spec)
     cmd = torchrun_command(
         args.nproc, args.config, args.resume, args.max_restarts, tuple(args.override)
     )

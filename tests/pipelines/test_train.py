@@ -186,6 +186,24 @@ def test_unreachable_tracking_server_fails_before_training(data, tmp_path):
     assert not (tmp_path / "checkpoints").exists()
 
 
+def test_missing_shards_or_a_bad_key_are_refused_in_one_line_before_torchrun(tmp_path, capsys):
+    from pipelines.cli import main
+
+    empty = tmp_path / "val"
+    empty.mkdir()
+    cases = {
+        f"train_shards={tmp_path / 'nowhere'}": "nowhere': no such folder",
+        f"train_shards={empty}": "holds no shard-*.tar",
+        "stepz=3": "stepz",
+    }
+    for override, why in cases.items():
+        assert main(["train", override, f"out_dir={tmp_path / 'out'}"]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("rocnet train: error:") and why in err, err
+        assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()  # no process was started
+
+
 def test_models_list_and_promote(data):
     if not (data / "ddp" / "checkpoints" / "last.pt").exists():
         assert train(data, "ddp", "steps=4", nproc=1).returncode == 0
