@@ -7,6 +7,7 @@ voxel grid -> subsample -> normalise -> PCA normals -> RoCNet -> mutual max -> t
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -322,12 +323,15 @@ def network_inputs(
     return prepare(src[idx_s], tgt[idx_t], cfg, pose.normalize, dense), idx_s, idx_t
 
 
+@functools.cache
 def trial_rotations() -> np.ndarray:
     """The orientations ``rotation_search`` tries src in: (24, 3, 3), the rotations of a cube,
-    the identity first."""
+    the identity first (built once, read-only)."""
     cube = Rotation.create_group("O").as_matrix()
     first = np.argmin(np.abs(cube - np.eye(3)).sum((1, 2)))
-    return np.concatenate([cube[first : first + 1], np.delete(cube, first, axis=0)])
+    trials = np.concatenate([cube[first : first + 1], np.delete(cube, first, axis=0)])
+    trials.flags.writeable = False
+    return trials
 
 
 @dataclass

@@ -252,7 +252,7 @@ def test_rotation_search_keeps_a_right_pose_over_a_symmetric_twin():
 
     plain = register(pair.src, pair.tgt)
     assert plain.success and off(plain) < 1.0
-    assert plain.inlier_count / plain.num_matches > 0.5
+    assert plain.match_inlier_ratio > 0.5
     # One search (about 25 network runs), without a margin: it hands back the twin. The default
     # margin would keep the plain pose, whose passes are the same calls (the other rotation test
     # has the margin replace a wrong pose through register()).
