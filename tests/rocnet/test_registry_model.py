@@ -85,9 +85,12 @@ def test_register_takes_open3d_clouds_and_torch_tensors():
     p = pair(14)
     ref = register(p.src, p.tgt).transform
     legacy = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(p.src))
-    tensor_api = o3d.t.geometry.PointCloud(o3d.core.Tensor(p.tgt.astype(np.float32)))
+    tgt32 = p.tgt.astype(np.float32)
+    tensor_api = o3d.t.geometry.PointCloud(o3d.core.Tensor(tgt32))
     got = register(legacy, tensor_api).transform
-    np.testing.assert_allclose(got, ref, atol=1e-3)
+    # The same pose as the same values given as arrays (the tensor cloud holds float32).
+    np.testing.assert_allclose(got, register(p.src, tgt32.astype(np.float64)).transform, atol=1e-9)
+    assert np.abs(got - ref).max() < 0.01  # and float32 moves it by little
     got = register(torch.tensor(p.src, requires_grad=True), torch.tensor(p.tgt)).transform
     np.testing.assert_allclose(got, ref, atol=1e-9)
 
