@@ -28,6 +28,7 @@ under a radius.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -89,6 +90,24 @@ class ProtocolParams:
     def __post_init__(self) -> None:
         if not 0 <= self.turn_deg <= 180:
             raise ValueError(f"params.turn_deg must be in [0, 180] degrees, got {self.turn_deg}")
+        if not 0 < self.keep_ratio <= 1:
+            raise ValueError(f"params.keep_ratio must be in (0, 1], got {self.keep_ratio}")
+        if self.num_points < 1 or self.partial_points < 1:
+            raise ValueError("params.num_points and params.partial_points must be >= 1")
+
+
+PARTIAL_PROTOCOLS = ("partial", "partial_noise", "independent")
+
+
+def check_params(protocols: Iterable[str], p: ProtocolParams) -> None:
+    """Refuse ``p`` where one of ``protocols`` cannot use it, naming the keys: a partial crop
+    keeps ``partial_points`` of ``num_points``."""
+    partial = [name for name in protocols if name in PARTIAL_PROTOCOLS]
+    if partial and p.partial_points > p.num_points:
+        raise ValueError(
+            f"params.partial_points ({p.partial_points}) must be at most params.num_points "
+            f"({p.num_points}) for protocol {', '.join(partial)}"
+        )
 
 
 @dataclass
@@ -112,6 +131,17 @@ def plane_crop(points: np.ndarray, normal: np.ndarray, keep: int) -> np.ndarray:
     moved so that it keeps exactly ``keep`` points), sorted."""
     side = (points - points.mean(0)) @ normal
     return np.sort(np.argpartition(-side, keep - 1)[:keep])
+
+
+def plane_cuts(
+    clouds: Sequence[np.ndarray], keeps: Sequence[int], rng: np.random.Generator
+) -> tuple[list[np.ndarray], list[list[float]]]:
+    """Cut each cloud (N_i, 3) by its own random plane (``plane_crop``) to ``keeps[i]`` points.
+    Returns the kept indices into each cloud, sorted, and the planes' normals as ``meta``
+    records them (``crop_normals``). All directions are drawn before any cut."""
+    normals = [_random_direction(rng) for _ in clouds]
+    kept = [plane_crop(c, n, k) for c, n, k in zip(clouds, normals, keeps, strict=True)]
+    return kept, [n.round(6).tolist() for n in normals]
 
 
 def mutual_nearest(src: np.ndarray, tgt: np.ndarray, transform: np.ndarray, radius: float):
@@ -163,6 +193,7 @@ def make_pair(
     p = params or ProtocolParams()
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown protocol {protocol!r}; known: {', '.join(PROTOCOLS)}")
+    check_params([protocol], p)
     return turn_pair(_protocol_pair(points, protocol, rng, p), rng, p.turn_deg)
 
 
@@ -201,9 +232,7 @@ def _protocol_pair(
         meta["far_point"] = far.round(6).tolist()
     elif protocol.startswith("low_overlap"):
         keep = int(round(p.keep_ratio * p.num_points))
-        n_s, n_t = _random_direction(rng), _random_direction(rng)
-        keep_s, keep_t = plane_crop(src, n_s, keep), plane_crop(tgt, n_t, keep)
-        meta["crop_normals"] = [n_s.round(6).tolist(), n_t.round(6).tolist()]
+        (keep_s, keep_t), meta["crop_normals"] = plane_cuts((src, tgt), (keep, keep), rng)
     else:
         keep_s = keep_t = np.arange(p.num_points)
 
@@ -255,10 +284,9 @@ def make_real_pair(
     protocol, meta = "real", {}
     if keep_ratio < 1:
         protocol = "real_low_overlap"
-        n_s, n_t = _random_direction(rng), _random_direction(rng)
-        src = src[plane_crop(src, n_s, int(round(keep_ratio * len(src))))]
-        tgt = tgt[plane_crop(tgt, n_t, int(round(keep_ratio * len(tgt))))]
-        meta["crop_normals"] = [n_s.round(6).tolist(), n_t.round(6).tolist()]
+        keeps = [int(round(keep_ratio * len(c))) for c in (src, tgt)]
+        (i_s, i_t), meta["crop_normals"] = plane_cuts((src, tgt), keeps, rng)
+        src, tgt = src[i_s], tgt[i_t]
         meta["kept_overlap"] = round(scan_overlap(apply_transform(src, transform), tgt), 4)
     corr = mutual_nearest(src, tgt, transform, match_radius_ratio * radius)
     meta |= {"protocol": protocol, "match_radius": float(match_radius_ratio * radius)}
@@ -334,7 +362,7 @@ def virtual_scan_pair(
 
     With ``keep_ratio`` < 1 (protocol ``virtual_scan_low_overlap``) each view draws
     ``num_points / keep_ratio`` returns and is then cut by its own random plane to
-    ``num_points`` (``plane_crop``); ``meta["kept_overlap"]`` is what the two cut views share
+    ``num_points`` (``plane_cuts``); ``meta["kept_overlap"]`` is what the two cut views share
     (``scan_overlap``).
     """
     if not 0 < keep_ratio <= 1:
@@ -373,9 +401,8 @@ def virtual_scan_pair(
         )
     meta: dict = {}
     if keep_ratio < 1:
-        cuts = [_random_direction(rng) for _ in views]
-        views = [v[plane_crop(v, n, p.num_points)] for v, n in zip(views, cuts, strict=True)]
-        meta["crop_normals"] = [n.round(6).tolist() for n in cuts]
+        kept, meta["crop_normals"] = plane_cuts(views, [p.num_points] * len(views), rng)
+        views = [v[i] for v, i in zip(views, kept, strict=True)]
         meta["kept_overlap"] = round(scan_overlap(*views), 4)
     transform = random_pose(rng, p.max_angle_deg, p.max_translation)
     src, tgt = views[0], apply_transform(views[1], transform)

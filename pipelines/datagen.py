@@ -12,7 +12,7 @@ import argparse
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from datagen.pairs import ALL_PROTOCOLS, ProtocolParams
+from datagen.pairs import ALL_PROTOCOLS, ProtocolParams, check_params
 from datagen.sources import SOURCE_KINDS, SourceConfig, fingerprint, load_shapes
 from pipelines.ray_cluster import ray_session
 from pipelines.shard_tasks import generate, made_in_tasks, put_shapes
@@ -41,6 +41,7 @@ class DatagenConfig:
             raise ValueError(f"source.kind: {self.source.kind!r} not in {SOURCE_KINDS}")
         if self.shard_size < 1 or self.pairs_per_shape < 1:
             raise ValueError("shard_size and pairs_per_shape must be >= 1")
+        check_params([name for name, w in self.protocols.items() if w > 0], self.params)
 
 
 def check_output(out: str) -> None:

@@ -147,3 +147,15 @@ def test_a_turn_beyond_half_a_circle_is_refused():
         make_pair(
             make_shape(1, 0).points, "clean", np.random.default_rng(0), ProtocolParams(turn_deg=200)
         )
+
+
+def test_params_a_protocol_cannot_use_are_refused_naming_the_key():
+    """A partial crop of more points than the cloud has, or a plane that keeps more than all of
+    it, is refused with the key named, not deep inside numpy."""
+    points, rng = make_shape(1, 0).points, np.random.default_rng(0)
+    small = ProtocolParams(num_points=512)  # partial_points stays 768
+    with pytest.raises(ValueError, match=r"partial_points \(768\) must be at most .*\(512\)"):
+        make_pair(points, "partial_noise", rng, small)
+    assert len(make_pair(points, "low_overlap", rng, small).src) == round(0.7 * 512)
+    with pytest.raises(ValueError, match="params.keep_ratio must be in"):
+        ProtocolParams(keep_ratio=1.5)

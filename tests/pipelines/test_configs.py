@@ -108,3 +108,13 @@ def test_a_config_with_an_unknown_key_is_refused_with_the_file_named(tmp_path):
     with pytest.raises(ValueError, match="promot") as err:
         load_config(EvalConfig, bad)
     assert "promote-typo.yaml" in str(err.value)
+
+
+def test_a_datagen_config_a_protocol_cannot_use_is_refused_before_ray_starts(tmp_path):
+    """Partial crops of 768 points from 512-point clouds: refused on reading, the file named."""
+    bad = tmp_path / "datagen-small.yaml"
+    bad.write_text("protocols:\n  partial_noise: 1.0\nparams:\n  num_points: 512\n")
+    with pytest.raises(ValueError, match="datagen-small.yaml: params.partial_points"):
+        load_config(DatagenConfig, bad)
+    bad.write_text("protocols:\n  partial_noise: 0\n  clean: 1\nparams:\n  num_points: 512\n")
+    assert load_config(DatagenConfig, bad).params.num_points == 512  # weight 0: not used
