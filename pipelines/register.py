@@ -104,6 +104,8 @@ def main(args: argparse.Namespace) -> int:
     else:
         print(format_transform(result.transform))
         status = "ok" if result.success else f"FAILED: {result.reason}"
+        if result.pose_source != "rocnet":  # PoseConfig.fallback
+            status += f" (the pose is the {result.pose_source} fallback's)"
         print(
             f"# {status}; {result.num_matches} matches, {result.inlier_count} inliers, "
             f"{result.timings['total'] * 1000:.0f} ms",

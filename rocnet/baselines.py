@@ -8,9 +8,8 @@ The feature-based methods see the clouds as ``register`` does: centred, and scal
 that puts src into the unit sphere (``rocnet.registration.normaliser``), so one set of radii fits
 any input unit; the transform is mapped back to the input frames. Plain ICP is only scaled, not
 centred: it starts from the identity of the input frames, as in the paper's comparison (DCP,
-PRNet); a centroid-initialised ICP would be a different method. The radii are Open3D's tutorial
-recipe (normals 2 voxels, features 5 voxels, inliers 1.5 voxels) for a voxel of 0.05 on
-unit-sphere objects, chosen once and not tuned on any test set.
+PRNet); a centroid-initialised ICP would be a different method. FPFH and its radii:
+``rocnet.fpfh``.
 
     classical_register(src, tgt, "fpfh_ransac") -> BaselineResult(transform, success, reason)
 """
@@ -21,24 +20,13 @@ from dataclasses import dataclass
 
 import numpy as np
 import open3d as o3d
-from scipy.spatial import cKDTree
 
 from rocnet.config import PoseConfig
+from rocnet.fpfh import BaselineParams, cloud, featured, fpfh_ransac
 from rocnet.geometry import apply_transform, compose, similarity
-from rocnet.ransac import refine_with
 from rocnet.registration import icp_refine, normaliser
 
 BASELINES = ("icp", "fpfh_ransac", "fpfh_ransac_icp", "fpfh_fgr")
-
-
-@dataclass(frozen=True)
-class BaselineParams:
-    voxel: float = 0.05  # the unit of the radii below, on unit-sphere objects
-    icp_threshold: float = 0.2  # plain ICP starts from identity, so it needs a wide basin
-    icp_iters: int = 100
-    ransac_iters: int = 100_000  # Open3D's defaults: the strongest setting of the baseline
-    ransac_confidence: float = 0.999
-    seed: int = 0
 
 
 @dataclass
@@ -48,26 +36,12 @@ class BaselineResult:
     reason: str = ""
 
 
-def _cloud(points: np.ndarray, normal_radius: float | None = None):
-    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
-    if normal_radius is not None:
-        pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=normal_radius, max_nn=30))
-    return pcd
-
-
-def fpfh(pcd, radius: float):
-    """FPFH features (33, N) of a cloud with normals."""
-    return o3d.pipelines.registration.compute_fpfh_feature(
-        pcd, o3d.geometry.KDTreeSearchParamHybrid(radius=radius, max_nn=100)
-    )
-
-
 def icp_point_to_point(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:
     """Open3D point-to-point ICP from the identity. src (N, 3), tgt (M, 3) -> (4, 4)."""
     reg = o3d.pipelines.registration
     result = reg.registration_icp(
-        _cloud(src),
-        _cloud(tgt),
+        cloud(src),
+        cloud(tgt),
         p.icp_threshold,
         np.eye(4),
         reg.TransformationEstimationPointToPoint(),
@@ -76,49 +50,10 @@ def icp_point_to_point(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> n
     return np.asarray(result.transformation)
 
 
-def _featured(src: np.ndarray, tgt: np.ndarray, p: BaselineParams):
-    """Both clouds with normals (2 voxels) and their FPFH features (5 voxels); Open3D seeded."""
-    o3d.utility.random.seed(p.seed)
-    a, b = _cloud(src, 2 * p.voxel), _cloud(tgt, 2 * p.voxel)
-    return a, b, fpfh(a, 5 * p.voxel), fpfh(b, 5 * p.voxel)
-
-
-def fpfh_ransac(
-    src: np.ndarray, tgt: np.ndarray, p: BaselineParams, pose: PoseConfig | None = None
-) -> np.ndarray:
-    """FPFH + mutual-filtered feature matching + Open3D RANSAC, then the refit on each point's
-    ``pose.candidates`` nearest features when ``pose.candidate_iters`` (None: no refit).
-    -> (4, 4)."""
-    reg = o3d.pipelines.registration
-    a, b, fa, fb = _featured(src, tgt, p)
-    dist = 1.5 * p.voxel
-    result = reg.registration_ransac_based_on_feature_matching(
-        a,
-        b,
-        fa,
-        fb,
-        True,
-        dist,
-        reg.TransformationEstimationPointToPoint(False),
-        3,
-        [
-            reg.CorrespondenceCheckerBasedOnEdgeLength(0.9),
-            reg.CorrespondenceCheckerBasedOnDistance(dist),
-        ],
-        reg.RANSACConvergenceCriteria(p.ransac_iters, p.ransac_confidence),
-    )
-    t = np.asarray(result.transformation)
-    if pose is None or not pose.candidate_iters or np.array_equal(t, np.eye(4)):
-        return t
-    k = min(pose.candidates, len(tgt))
-    _, near = cKDTree(np.asarray(fb.data).T).query(np.asarray(fa.data).T, k=k)
-    return refine_with(src, tgt, near.reshape(len(src), k), t, pose)
-
-
 def fpfh_fgr(src: np.ndarray, tgt: np.ndarray, p: BaselineParams) -> np.ndarray:
     """FPFH + Fast Global Registration (Zhou et al. 2016). -> (4, 4)."""
     reg = o3d.pipelines.registration
-    a, b, fa, fb = _featured(src, tgt, p)
+    a, b, fa, fb = featured(src, tgt, p)
     option = reg.FastGlobalRegistrationOption(maximum_correspondence_distance=1.5 * p.voxel)
     result = reg.registration_fgr_based_on_feature_matching(a, b, fa, fb, option)
     return np.asarray(result.transformation)

@@ -121,6 +121,12 @@ class PoseConfig:
     # Calibrated on validation pairs (docs/evaluation.md, "When a result is a success").
     min_fitness: float = 0.4
     min_match_inliers: float = 0.3
+    # Beyond the paper: where the network's pose is not reliable by those tests (or there is
+    # none), "fpfh" also tries FPFH + RANSAC (rocnet.fpfh) on the same subsampled clouds, refined
+    # as the network's pose is, and keeps whichever pose has the higher fitness; the result says
+    # which (``pose_source``). "none": the network's pose alone. Measured in docs/method.md,
+    # "FPFH fallback".
+    fallback: str = "none"
     # Try src also in the other 23 orientations of a cube (the octahedral group): for scans whose
     # relative rotation may be beyond the model's training range, and only those: within it the
     # turned twins it finds lose pairs (12 of the scan suite's 270). About 24 times the network
@@ -179,6 +185,7 @@ class PoseConfig:
         _check(0 <= self.min_fitness <= 1, "min_fitness: in [0, 1]")
         _check(0 <= self.min_match_inliers <= 1, "min_match_inliers: in [0, 1]")
         _check(self.normals in ("subsample", "dense"), "normals: subsample or dense")
+        _check(self.fallback in ("none", "fpfh"), "fallback: none or fpfh")
 
 
 def _check(ok: bool, message: str) -> None:

@@ -9,7 +9,8 @@ A failed registration (too few matches, degenerate input, no consensus) is a row
 identity, it is never dropped. ``success`` there means that a pose was found; the model's rows
 also carry its quality (``fitness``, ``inlier_rmse``, ``match_inlier_ratio``) and ``reliable``,
 ``register()``'s own verdict under PoseConfig's ``min_fitness`` and ``min_match_inliers``,
-and the ``network_pass`` whose pose it kept.
+the ``network_pass`` whose pose it kept, and the ``pose_source`` ("fpfh" where the
+``rocnet_fallback`` methods' FPFH fallback gave the pose).
 """
 
 from __future__ import annotations
@@ -33,10 +34,18 @@ from rocnet.metrics import (
 from rocnet.ransac import ransac_with
 from rocnet.registration import register
 
-# RoCNet with RANSAC (the paper), with SVD on all K_c matches (Table 7), refined by ICP; the
-# current champion, evaluated next to a candidate; and the oracle (ground-truth matches into
-# the same RANSAC), which checks the metric path end to end.
-MODEL_METHODS = ("rocnet", "rocnet_svd", "rocnet_icp", "champion")
+# RoCNet with RANSAC (the paper), with SVD on all K_c matches (Table 7), refined by ICP, with
+# the FPFH fallback where its pose is not reliable (PoseConfig.fallback), without and with ICP;
+# the current champion, evaluated next to a candidate; and the oracle (ground-truth matches
+# into the same RANSAC), which checks the metric path end to end.
+METHOD_OPTIONS = {
+    "rocnet": {},
+    "rocnet_svd": {"estimator": "svd"},
+    "rocnet_icp": {"icp": True},
+    "rocnet_fallback": {"fallback": "fpfh"},
+    "rocnet_fallback_icp": {"fallback": "fpfh", "icp": True},
+}
+MODEL_METHODS = (*METHOD_OPTIONS, "champion")
 METHODS = (*MODEL_METHODS, *BASELINES, "oracle")
 DEFAULT_METHODS = ("rocnet", *BASELINES)
 
@@ -152,8 +161,7 @@ def run_method(
         r = classical_register(pair.src, pair.tgt, method, baseline, pose)
         return r.transform, r.success, r.reason, None, {}
     model = models["champion" if method == "champion" else "rocnet"]
-    options = {"rocnet_svd": {"estimator": "svd"}, "rocnet_icp": {"icp": True}}.get(method, {})
-    r = register(pair.src, pair.tgt, model, pose=pose, **options)
+    r = register(pair.src, pair.tgt, model, pose=pose, **METHOD_OPTIONS.get(method, {}))
     quality = {
         "fitness": r.fitness,
         "inlier_rmse": r.inlier_rmse,
@@ -161,6 +169,7 @@ def run_method(
         "reliable": r.success,
         "network_pass": r.network_pass,
         "orientations": r.orientations,
+        "pose_source": r.pose_source,
     }
     matches = np.stack([r.src_indices, r.tgt_indices], 1)
     return r.transform, r.pose_found, r.reason, matches, quality

@@ -19,6 +19,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from rocnet.config import ModelConfig, PoseConfig
+from rocnet.fpfh import BaselineParams, fpfh_ransac
 from rocnet.geometry import apply_transform, compose, make_transform, object_radius, similarity
 from rocnet.io import validate_cloud
 from rocnet.matching import mutual_max
@@ -51,6 +52,9 @@ class RegistrationResult:
     network_pass: int = 1  # the network pass whose matches and pose these are (PoseConfig.passes)
     # the orientations of src the network ran on: 1, or 24 where rotation_search searched
     orientations: int = 1
+    # whose pose ``transform`` is: "rocnet", or "fpfh" where PoseConfig.fallback's fitted better
+    # (the matches above stay the network's)
+    pose_source: str = "rocnet"
 
     @property
     def match_inlier_ratio(self) -> float:
@@ -84,6 +88,7 @@ class RegistrationResult:
             "match_inlier_ratio": round(self.match_inlier_ratio, 6),
             "network_pass": self.network_pass,
             "orientations": self.orientations,
+            "pose_source": self.pose_source,
         }
 
 
@@ -294,11 +299,12 @@ def icp_on(clouds, init: np.ndarray, pose: PoseConfig) -> np.ndarray:
     return transform
 
 
-def judge(fitness: float, match_inliers: float, pose: PoseConfig) -> str:
-    """Why a found pose is not reliable under ``pose``'s thresholds, or "" when it is."""
+def judge(fitness: float, match_inliers: float | None, pose: PoseConfig) -> str:
+    """Why a found pose is not reliable under ``pose``'s thresholds, or "" when it is
+    (``match_inliers`` None: a pose not from the network's matches, judged by fitness alone)."""
     if fitness < pose.min_fitness:
         return f"fitness {fitness:.3f} below min_fitness {pose.min_fitness:g}"
-    if match_inliers < pose.min_match_inliers:
+    if match_inliers is not None and match_inliers < pose.min_match_inliers:
         return (
             f"{match_inliers:.3f} of the matches are inliers, below min_match_inliers "
             f"{pose.min_match_inliers:g}"
@@ -504,12 +510,13 @@ def register(
     timings["network"] = timings["pose"] = 0.0
     found, kept, orientations = passes(model, prep, pose, timings)
     rows, cols, scores, est = found.rows, found.cols, found.scores, found.estimate
-    transform, fitness, rmse = found.transform, 0.0, 0.0
-    if est.success:  # ICP and the quality measures: the whole clouds (normalised), thinned once
-        t = time.perf_counter()
+    transform, fitness, rmse, clouds = found.transform, 0.0, 0.0, None
+    t = time.perf_counter()
+    if est.success or pose.fallback != "none":  # the whole clouds (normalised), thinned once
         clouds = whole_clouds(
             apply_transform(src, prep.to_src), apply_transform(tgt, prep.to_tgt), pose
         )
+    if est.success:  # ICP and the quality measures on them
         if pose.icp:
             transform = icp_on(clouds, transform, pose)
             timings["icp"] = time.perf_counter() - t
@@ -542,4 +549,26 @@ def register(
     if result.pose_found:  # a pose: is it reliable?
         result.reason = judge(result.fitness, result.match_inlier_ratio, pose)
         result.success = not result.reason
+    if not result.success and pose.fallback == "fpfh":
+        fall_back(result, prep, clouds, pose)
+        result.timings["total"] = time.perf_counter() - t0
     return result
+
+
+def fall_back(result: RegistrationResult, prep: Prepared, clouds, pose: PoseConfig) -> None:
+    """``PoseConfig.fallback="fpfh"`` on a result that is not reliable: FPFH + RANSAC on the
+    network's subsampled clouds (``prep``), ICP where ``pose.icp``, its fitness on the
+    ``whole_clouds`` as the network's pose's; ``result`` takes that pose where it fits better."""
+    t = time.perf_counter()
+    found = fpfh_ransac(prep.src, prep.tgt, BaselineParams(seed=pose.seed), pose)
+    if not np.array_equal(found, np.eye(4)):  # Open3D's answer when nothing fits
+        if pose.icp:
+            found = icp_on(clouds, found, pose)
+        fitness, rmse = quality(clouds, found, pose)
+        if fitness > result.fitness:
+            result.transform = compose(np.linalg.inv(prep.to_tgt), found, prep.to_src)
+            result.fitness, result.inlier_rmse = fitness, rmse / prep.scale
+            result.pose_found, result.pose_source = True, "fpfh"
+            result.reason = judge(fitness, None, pose)
+            result.success = not result.reason
+    result.timings["fallback"] = time.perf_counter() - t

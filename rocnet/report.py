@@ -62,6 +62,7 @@ CSV_FIELDS = (
     "reliable",
     "network_pass",
     "orientations",
+    "pose_source",
     "node_id",
 )
 

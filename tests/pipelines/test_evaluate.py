@@ -12,6 +12,7 @@ import mlflow
 import numpy as np
 import pytest
 import ray
+import torch
 from scipy.spatial.transform import Rotation
 
 from datagen.pairs import ProtocolParams, make_pair
@@ -116,6 +117,28 @@ def test_a_failed_pair_counts_as_identity_with_its_reason():
     assert not rows[0]["success"] and "fewer than 3" in rows[0]["reason"]
     assert rows[0]["trans_err"] == pytest.approx(0.3)  # identity, not dropped
     assert aggregate(rows)["clean"]["oracle"]["failures"] == 1
+
+
+def test_the_fallback_methods_say_whose_pose_they_kept():
+    """rocnet_fallback beside rocnet on one pair: an untrained network's one-pass pose is not
+    reliable, the fallback's FPFH pose registers the pair, its row says so, and both rows
+    score the same network matches."""
+    from datagen.sources import load_generated
+    from rocnet.config import PoseConfig
+
+    torch.manual_seed(0)
+    untrained = RoCNet(TINY).eval()
+    p = make_pair(
+        load_generated(1, seed=11)[0][0].points, "partial_noise", np.random.default_rng(11)
+    )
+    pair = EvalPair("s11", "partial_noise", p.src, p.tgt, p.transform, p.corr)
+    rows = evaluate_pair(
+        pair, ["rocnet", "rocnet_fallback"], {"rocnet": untrained}, PoseConfig(passes=1)
+    )
+    alone, helped = rows
+    assert alone["pose_source"] == "rocnet" and not alone["reliable"] and alone["rot_err"] > 5
+    assert helped["pose_source"] == "fpfh" and helped["reliable"] and helped["rot_err"] < 5
+    assert helped["kc_inlier_ratio"] == alone["kc_inlier_ratio"]
 
 
 def test_recall_is_reported_by_the_true_rotation_of_the_pairs():

@@ -1,0 +1,82 @@
+"""FPFH features (Rusu et al. 2009) and FPFH + RANSAC through Open3D: the classical matcher
+that ``rocnet.baselines`` compares RoCNet with and that ``register`` falls back on where the
+network's pose is not reliable (``PoseConfig.fallback``). Clouds are normalised (unit sphere):
+the radii are Open3D's tutorial recipe (normals 2 voxels, features 5 voxels, inliers 1.5
+voxels) for a voxel of 0.05, chosen once and not tuned on any test set.
+
+    fpfh_ransac(src (N, 3), tgt (M, 3), BaselineParams(), pose) -> (4, 4)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+from scipy.spatial import cKDTree
+
+from rocnet.config import PoseConfig
+from rocnet.ransac import refine_with
+
+
+@dataclass(frozen=True)
+class BaselineParams:
+    voxel: float = 0.05  # the unit of the radii below, on unit-sphere objects
+    icp_threshold: float = 0.2  # plain ICP starts from identity, so it needs a wide basin
+    icp_iters: int = 100
+    ransac_iters: int = 100_000  # Open3D's defaults: the strongest setting of the baseline
+    ransac_confidence: float = 0.999
+    seed: int = 0
+
+
+def cloud(points: np.ndarray, normal_radius: float | None = None):
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
+    if normal_radius is not None:
+        pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=normal_radius, max_nn=30))
+    return pcd
+
+
+def fpfh(pcd, radius: float):
+    """FPFH features (33, N) of a cloud with normals."""
+    return o3d.pipelines.registration.compute_fpfh_feature(
+        pcd, o3d.geometry.KDTreeSearchParamHybrid(radius=radius, max_nn=100)
+    )
+
+
+def featured(src: np.ndarray, tgt: np.ndarray, p: BaselineParams):
+    """Both clouds with normals (2 voxels) and their FPFH features (5 voxels); Open3D seeded."""
+    o3d.utility.random.seed(p.seed)
+    a, b = cloud(src, 2 * p.voxel), cloud(tgt, 2 * p.voxel)
+    return a, b, fpfh(a, 5 * p.voxel), fpfh(b, 5 * p.voxel)
+
+
+def fpfh_ransac(
+    src: np.ndarray, tgt: np.ndarray, p: BaselineParams, pose: PoseConfig | None = None
+) -> np.ndarray:
+    """FPFH + mutual-filtered feature matching + Open3D RANSAC, then the refit on each point's
+    ``pose.candidates`` nearest features when ``pose.candidate_iters`` (None: no refit).
+    -> (4, 4)."""
+    reg = o3d.pipelines.registration
+    a, b, fa, fb = featured(src, tgt, p)
+    dist = 1.5 * p.voxel
+    result = reg.registration_ransac_based_on_feature_matching(
+        a,
+        b,
+        fa,
+        fb,
+        True,
+        dist,
+        reg.TransformationEstimationPointToPoint(False),
+        3,
+        [
+            reg.CorrespondenceCheckerBasedOnEdgeLength(0.9),
+            reg.CorrespondenceCheckerBasedOnDistance(dist),
+        ],
+        reg.RANSACConvergenceCriteria(p.ransac_iters, p.ransac_confidence),
+    )
+    t = np.asarray(result.transformation)
+    if pose is None or not pose.candidate_iters or np.array_equal(t, np.eye(4)):
+        return t
+    k = min(pose.candidates, len(tgt))
+    _, near = cKDTree(np.asarray(fb.data).T).query(np.asarray(fa.data).T, k=k)
+    return refine_with(src, tgt, near.reshape(len(src), k), t, pose)
