@@ -194,9 +194,8 @@ def test_success_means_a_pose_that_passes_the_quality_thresholds():
 def test_the_fpfh_fallback_takes_over_only_where_the_network_pose_is_not_reliable():
     """PoseConfig.fallback="fpfh": an untrained network's pose (one pass) fails its quality
     tests, and FPFH + RANSAC on the same clouds registers the pair instead, the result saying so
-    and the matches still the network's; a reliable pose is returned as without the fallback."""
-    from rocnet.pretrained import load_pretrained
-
+    and the matches still the network's; a reliable pose (the same network's in three passes,
+    on this easy pair) is returned as without the fallback."""
     shape = load_generated(1, seed=11)[0][0]
     pair = make_pair(shape.points, "partial_noise", np.random.default_rng(11))
     torch.manual_seed(0)
@@ -209,13 +208,12 @@ def test_the_fpfh_fallback_takes_over_only_where_the_network_pose_is_not_reliabl
     assert helped.fitness > alone.fitness and "fallback" in helped.timings
     np.testing.assert_array_equal(helped.src_indices, alone.src_indices)
     assert helped.to_dict()["pose_source"] == "fpfh"
-    model = load_pretrained()
-    right = register(pair.src, pair.tgt, model)
-    kept = register(pair.src, pair.tgt, model, fallback="fpfh")
+    right = register(pair.src, pair.tgt, untrained, passes=3)
+    kept = register(pair.src, pair.tgt, untrained, passes=3, fallback="fpfh")
     assert kept.success and kept.pose_source == "rocnet" and "fallback" not in kept.timings
     np.testing.assert_array_equal(kept.transform, right.transform)
     with pytest.raises(ValueError, match="fallback: none or fpfh"):
-        register(pair.src, pair.tgt, model, fallback="icp")
+        register(pair.src, pair.tgt, untrained, fallback="icp")
 
 
 def test_rotation_search_registers_a_scan_turned_beyond_the_training_range():
