@@ -253,13 +253,15 @@ def test_rotation_search_registers_a_scan_turned_beyond_the_training_range():
 def test_rotation_search_keeps_a_right_pose_over_a_symmetric_twin():
     """A turned virtual scan of a primitive shape (validation pair 49 of
     datagen-val-large-scans.yaml's first shard, remade here) that the shipped model registers
-    within a degree. A searched orientation finds the pose turned 180 degrees, a symmetric twin
-    with 1.17 times the RANSAC inliers: searching always (``rotation_gate=1``), the search
-    without a margin hands the twin back, where the default margin (1.5) keeps the right pose;
-    with the default gate (0.4, below the pose's inlier share of 0.66) the search does not
-    run at all."""
+    within a degree. Searching always (``rotation_gate=1``), the 23 other orientations run and
+    the right pose stays; with the default gate (0.4, below the pose's inlier share) the search
+    does not run at all. The margin's rule itself: a searched pose with 1.17 times the RANSAC
+    inliers (what v15 to v18 found here, a twin turned 180 degrees) replaces the pose of src as
+    given without a margin, and not with the default 1.5; any pose replaces no pose."""
     from datagen.pairs import ProtocolParams
     from datagen.sources import generated_shapes
+    from rocnet.ransac import PoseEstimate
+    from rocnet.registration import NetworkPass, search_keeps
 
     for bad in ({"rotation_margin": 0.9}, {"rotation_gate": 0.0}, {"rotation_gate": 1.5}):
         with pytest.raises(ValueError, match=next(iter(bad))):
@@ -278,17 +280,21 @@ def test_rotation_search_keeps_a_right_pose_over_a_symmetric_twin():
     plain = register(pair.src, pair.tgt)
     assert plain.success and off(plain) < 1.0
     assert plain.match_inlier_ratio > 0.5
-    # One search (about 25 network runs), without a margin: it hands back the twin. The default
-    # margin would keep the plain pose, whose passes are the same calls (the other rotation test
-    # has the margin replace a wrong pose through register()).
-    twin = register(pair.src, pair.tgt, rotation_search=True, rotation_gate=1.0, rotation_margin=1)
-    assert off(twin) > 170 and twin.orientations == 24 and plain.orientations == 1
-    assert (
-        plain.inlier_count < twin.inlier_count <= PoseConfig().rotation_margin * plain.inlier_count
-    )
+    searched = register(pair.src, pair.tgt, rotation_search=True, rotation_gate=1.0)
+    assert off(searched) < 1.0 and searched.orientations == 24 and plain.orientations == 1
     gated = register(pair.src, pair.tgt, rotation_search=True)
     assert np.array_equal(gated.transform, plain.transform) and gated.orientations == 1
     assert gated.to_dict()["orientations"] == 1
+
+    def network_pass(inliers: int, success: bool = True) -> NetworkPass:
+        mask = np.arange(256) < inliers
+        estimate = PoseEstimate(np.eye(4), mask, success)
+        return NetworkPass(np.eye(4), np.arange(256), np.arange(256), np.ones(256), estimate)
+
+    given, twin = network_pass(150), network_pass(176)  # 1.17 times the inliers
+    assert search_keeps(given, twin, PoseConfig(rotation_margin=1.0))
+    assert not search_keeps(given, twin, PoseConfig())
+    assert search_keeps(network_pass(0, success=False), network_pass(20), PoseConfig())
 
 
 def test_icp_keeps_a_right_pose_right_on_a_thin_flat_object():
