@@ -1,6 +1,7 @@
 """The model card's comparison tables from runs of ``benchmarks/scan_suite.sh``: per protocol,
-each model's RoCNet row (and its ICP row with ``--icp-all``), the last model's ICP row, and the
-classical rows measured beside the last model on the same pairs.
+each model's RoCNet row and its FPFH-fallback row where the suite ran one (and their ICP rows
+with ``--icp-all``), the last model's ICP rows, and the classical rows measured beside the last
+model on the same pairs.
 
     python benchmarks/suite_table.py SUITE_DIR [SUITE_DIR ...] --names v4 v5u v5 [--icp-all]
 """
@@ -22,6 +23,13 @@ COLUMNS = (  # (key, header, format)
     ("rmse_r", "RMSE(R)", "{:.2f}"),
     ("pairs", "pairs", "{:.0f}"),
 )
+
+MODEL_ROWS = {  # the evaluator's model methods that a suite may hold, and their row labels
+    "rocnet": "",
+    "rocnet_icp": " + ICP",
+    "rocnet_fallback": " + FPFH fallback",
+    "rocnet_fallback_icp": " + FPFH fallback + ICP",
+}
 
 
 def tables(folder: Path) -> dict[str, dict[str, dict]]:
@@ -48,11 +56,10 @@ def main() -> None:
         print(f"\n**{key}**\n")
         rows = []
         for i, (name, run) in enumerate(zip(names, runs, strict=True)):
-            for m in ("rocnet", "rocnet_icp"):
-                if m in run.get(key, {}) and (m == "rocnet" or args.icp_all or i == last):
-                    rows.append(
-                        (f"RoCNet {name}" + (" + ICP" if m == "rocnet_icp" else ""), run[key][m])
-                    )
+            for m, suffix in MODEL_ROWS.items():
+                icp = m.endswith("_icp")
+                if m in run.get(key, {}) and (not icp or args.icp_all or i == last):
+                    rows.append((f"RoCNet {name}{suffix}", run[key][m]))
         rows += [
             (label, runs[-1][key][m])
             for m, label in (
