@@ -30,6 +30,8 @@ class BaselineParams:
 
 
 def cloud(points: np.ndarray, normal_radius: float | None = None):
+    """An Open3D point cloud of (N, 3) points (float64), with normals within ``normal_radius``
+    (30 neighbours at most) when it is given."""
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
     if normal_radius is not None:
         pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=normal_radius, max_nn=30))

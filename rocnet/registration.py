@@ -19,7 +19,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from rocnet.config import ModelConfig, PoseConfig
-from rocnet.fpfh import BaselineParams, fpfh_ransac
+from rocnet.fpfh import BaselineParams, cloud, fpfh_ransac
 from rocnet.geometry import apply_transform, compose, make_transform, object_radius, similarity
 from rocnet.io import validate_cloud
 from rocnet.matching import mutual_max
@@ -248,10 +248,7 @@ def whole_clouds(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig):
     if pose.voxel_ratio > 0:
         src = src[voxel_subset(src, pose.voxel_ratio, rng)]
         tgt = tgt[voxel_subset(tgt, pose.voxel_ratio, rng)]
-    return tuple(
-        o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(c, np.float64)))
-        for c in (src, tgt)
-    )
+    return cloud(src), cloud(tgt)
 
 
 def quality(clouds, transform: np.ndarray, pose: PoseConfig) -> tuple[float, float]:
