@@ -1,11 +1,13 @@
-"""What the FPFH fallback (``PoseConfig.fallback="fpfh"``) costs and changes, from a run of
-``benchmarks/scan_suite.sh`` with ``ROCNET_METHODS="rocnet rocnet_icp rocnet_fallback
-rocnet_fallback_icp"``: per protocol, the pairs where the network's pose was not reliable (where
+"""What the FPFH fallback (``PoseConfig.fallback="fpfh"``, the default since session 27) costs
+and changes, from a run of ``benchmarks/scan_suite.sh`` with ``ROCNET_METHODS="rocnet_alone
+rocnet"`` (or more): per protocol, the pairs where the network's pose was not reliable (where
 the fallback runs), the pairs whose pose it took, those it made right and wrong within
-(5 deg, 0.05r), and the median seconds a pair of ``rocnet`` and ``rocnet_fallback`` (the same
-run, the same pairs) where it ran and where it did not.
+(5 deg, 0.05r), and the median seconds a pair of the network alone and with the fallback (the
+same run, the same pairs) where it ran and where it did not. A suite of session 26, when
+``rocnet`` was the network alone and ``rocnet_fallback`` the fallback without its gate, is read
+as such.
 
-    python benchmarks/fallback.py runs/scans/suite-v19
+    python benchmarks/fallback.py runs/scans/suite-v19-gate
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 from rocnet.evaluation import RELATIVE_RECALLS, within
 
 DEG, DIST = RELATIVE_RECALLS[0]
+PAIR = ("rocnet_alone", "rocnet")  # (the network alone, with the fallback)
 
 
 def main() -> None:
@@ -39,9 +42,12 @@ def main() -> None:
                 pairs[row["protocol"], row["pair"]][row["method"]] = row
         protocols = sorted({p for p, _ in pairs})
         for protocol in protocols:
-            group = [m for (p, _), m in pairs.items() if p == protocol and "rocnet_fallback" in m]
-            alone = [m["rocnet"] for m in group]
-            helped = [m["rocnet_fallback"] for m in group]
+            group = [m for (p, _), m in pairs.items() if p == protocol]
+            a, h = ("rocnet", "rocnet_fallback") if "rocnet_fallback" in group[0] else PAIR
+            group = [m for m in group if a in m and h in m]
+            if not group:
+                continue
+            alone, helped = [m[a] for m in group], [m[h] for m in group]
             ran = np.array([r["reliable"] != "True" for r in alone])
             kept = sum(r["pose_source"] == "fpfh" for r in helped)
             right_a, right_f = within(alone, "", DEG, DIST), within(helped, "", DEG, DIST)

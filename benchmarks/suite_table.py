@@ -1,5 +1,6 @@
 """The model card's comparison tables from runs of ``benchmarks/scan_suite.sh``: per protocol,
-each model's RoCNet row and its FPFH-fallback row where the suite ran one (and their ICP rows
+each model's RoCNet row (``register()``'s default: with the FPFH fallback since session 27, the
+network alone before) and its network-alone row where the suite ran one (and their ICP rows
 with ``--icp-all``), the last model's ICP rows, and the classical rows measured beside the last
 model on the same pairs.
 
@@ -25,10 +26,13 @@ COLUMNS = (  # (key, header, format)
 )
 
 MODEL_ROWS = {  # the evaluator's model methods that a suite may hold, and their row labels
+    "rocnet_alone": " alone",
+    "rocnet_alone_icp": " alone + ICP",
     "rocnet": "",
     "rocnet_icp": " + ICP",
-    "rocnet_fallback": " + FPFH fallback",
-    "rocnet_fallback_icp": " + FPFH fallback + ICP",
+    # suites of session 26, when ``rocnet`` was the network alone: the fallback without its gate
+    "rocnet_fallback": " + ungated FPFH fallback",
+    "rocnet_fallback_icp": " + ungated FPFH fallback + ICP",
 }
 
 

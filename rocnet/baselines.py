@@ -22,7 +22,7 @@ import numpy as np
 import open3d as o3d
 
 from rocnet.config import PoseConfig
-from rocnet.fpfh import BaselineParams, cloud, featured, fpfh_ransac
+from rocnet.fpfh import BaselineParams, cloud, featured, found_nothing, fpfh_ransac
 from rocnet.geometry import apply_transform, compose, similarity
 from rocnet.registration import icp_refine, normaliser
 
@@ -88,6 +88,6 @@ def classical_register(
             t = icp_refine(xs, xt, t, pose)
     if not np.all(np.isfinite(t)):
         return BaselineResult(np.eye(4), False, "non-finite transform")
-    if method != "icp" and np.array_equal(t, np.eye(4)):  # Open3D's answer when nothing fits
+    if method != "icp" and found_nothing(t):
         return BaselineResult(np.eye(4), False, "no consensus")
     return BaselineResult(compose(np.linalg.inv(to_tgt), t, to_src), True)

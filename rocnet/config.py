@@ -123,10 +123,15 @@ class PoseConfig:
     min_match_inliers: float = 0.3
     # Beyond the paper: where the network's pose is not reliable by those tests (or there is
     # none), "fpfh" also tries FPFH + RANSAC (rocnet.fpfh) on the same subsampled clouds, refined
-    # as the network's pose is, and keeps whichever pose has the higher fitness; the result says
-    # which (``pose_source``). "none": the network's pose alone. Measured in docs/method.md,
-    # "FPFH fallback".
-    fallback: str = "none"
+    # as the network's pose is, and keeps its pose where it has the higher fitness and at least
+    # ``fallback_min_match_inliers`` of FPFH's own mutual feature matches fit it (as
+    # ``min_match_inliers`` asks of the network's matches: on synthetic scans a wrong FPFH pose
+    # often fits the clouds better than a right network pose, but few of its own matches; 0
+    # turns that test off). The result says whose pose it is (``pose_source``). "none": the
+    # network's pose alone, the paper's. Chosen on validation pairs in session 27 (docs/method.md,
+    # "FPFH fallback").
+    fallback: str = "fpfh"
+    fallback_min_match_inliers: float = 0.08
     # Try src also in the other 23 orientations of a cube (the octahedral group): for scans whose
     # relative rotation may be beyond the model's training range, and only those: within it the
     # turned twins it finds lose pairs (12 of the scan suite's 270). About 24 times the network
@@ -186,6 +191,7 @@ class PoseConfig:
         _check(0 <= self.min_match_inliers <= 1, "min_match_inliers: in [0, 1]")
         _check(self.normals in ("subsample", "dense"), "normals: subsample or dense")
         _check(self.fallback in ("none", "fpfh"), "fallback: none or fpfh")
+        _check(0 <= self.fallback_min_match_inliers <= 1, "fallback_min_match_inliers: in [0, 1]")
 
 
 def _check(ok: bool, message: str) -> None:

@@ -9,8 +9,8 @@ A failed registration (too few matches, degenerate input, no consensus) is a row
 identity, it is never dropped. ``success`` there means that a pose was found; the model's rows
 also carry its quality (``fitness``, ``inlier_rmse``, ``match_inlier_ratio``) and ``reliable``,
 ``register()``'s own verdict under PoseConfig's ``min_fitness`` and ``min_match_inliers``,
-the ``network_pass`` whose pose it kept, and the ``pose_source`` ("fpfh" where the
-``rocnet_fallback`` methods' FPFH fallback gave the pose).
+the ``network_pass`` whose pose it kept, and the ``pose_source`` ("fpfh" where
+``register()``'s FPFH fallback gave the pose; the ``rocnet_alone`` methods turn it off).
 """
 
 from __future__ import annotations
@@ -34,16 +34,17 @@ from rocnet.metrics import (
 from rocnet.ransac import ransac_with
 from rocnet.registration import register
 
-# RoCNet with RANSAC (the paper), with SVD on all K_c matches (Table 7), refined by ICP, with
-# the FPFH fallback where its pose is not reliable (PoseConfig.fallback), without and with ICP;
-# the current champion, evaluated next to a candidate; and the oracle (ground-truth matches
-# into the same RANSAC), which checks the metric path end to end.
+# RoCNet as ``register()`` runs it (its FPFH fallback where the network's pose is not reliable,
+# PoseConfig.fallback), refined by ICP; the network's pose alone (the paper's RANSAC), without
+# and with ICP; SVD on all K_c matches (Table 7, alone too); the current champion, evaluated
+# next to a candidate; and the oracle (ground-truth matches into the same RANSAC), which checks
+# the metric path end to end.
 METHOD_OPTIONS = {
     "rocnet": {},
-    "rocnet_svd": {"estimator": "svd"},
     "rocnet_icp": {"icp": True},
-    "rocnet_fallback": {"fallback": "fpfh"},
-    "rocnet_fallback_icp": {"fallback": "fpfh", "icp": True},
+    "rocnet_alone": {"fallback": "none"},
+    "rocnet_alone_icp": {"fallback": "none", "icp": True},
+    "rocnet_svd": {"estimator": "svd", "fallback": "none"},
 }
 MODEL_METHODS = (*METHOD_OPTIONS, "champion")
 METHODS = (*MODEL_METHODS, *BASELINES, "oracle")

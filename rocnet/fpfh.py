@@ -5,6 +5,7 @@ the radii are Open3D's tutorial recipe (normals 2 voxels, features 5 voxels, inl
 voxels) for a voxel of 0.05, chosen once and not tuned on any test set.
 
     fpfh_ransac(src (N, 3), tgt (M, 3), BaselineParams(), pose) -> (4, 4)
+    fpfh_pose(src, tgt, BaselineParams(), pose) -> ((4, 4), share of its matches it fits)
 """
 
 from __future__ import annotations
@@ -52,12 +53,28 @@ def featured(src: np.ndarray, tgt: np.ndarray, p: BaselineParams):
     return a, b, fpfh(a, 5 * p.voxel), fpfh(b, 5 * p.voxel)
 
 
+def found_nothing(t: np.ndarray) -> bool:
+    """Whether a (4, 4) transform from Open3D's feature RANSAC is its answer when no hypothesis
+    fits: the identity, exactly."""
+    return bool(np.array_equal(t, np.eye(4)))
+
+
 def fpfh_ransac(
     src: np.ndarray, tgt: np.ndarray, p: BaselineParams, pose: PoseConfig | None = None
 ) -> np.ndarray:
     """FPFH + mutual-filtered feature matching + Open3D RANSAC, then the refit on each point's
     ``pose.candidates`` nearest features when ``pose.candidate_iters`` (None: no refit).
     -> (4, 4)."""
+    return fpfh_pose(src, tgt, p, pose)[0]
+
+
+def fpfh_pose(
+    src: np.ndarray, tgt: np.ndarray, p: BaselineParams, pose: PoseConfig | None = None
+) -> tuple[np.ndarray, float]:
+    """``fpfh_ransac``'s pose and how far its matches agree with it -> ((4, 4), the share of
+    the mutual nearest feature matches (src (N, 33) <-> tgt (M, 33)) whose src point RANSAC's
+    consensus moves within its inlier distance (1.5 voxels) of the tgt point; 0 where nothing
+    fits). The share is the FPFH counterpart of ``RegistrationResult.match_inlier_ratio``."""
     reg = o3d.pipelines.registration
     a, b, fa, fb = featured(src, tgt, p)
     dist = 1.5 * p.voxel
@@ -77,8 +94,17 @@ def fpfh_ransac(
         reg.RANSACConvergenceCriteria(p.ransac_iters, p.ransac_confidence),
     )
     t = np.asarray(result.transformation)
-    if pose is None or not pose.candidate_iters or np.array_equal(t, np.eye(4)):
-        return t
-    k = min(pose.candidates, len(tgt))
-    _, near = cKDTree(np.asarray(fb.data).T).query(np.asarray(fa.data).T, k=k)
-    return refine_with(src, tgt, near.reshape(len(src), k), t, pose)
+    if found_nothing(t):
+        return t, 0.0
+    ta, tb = np.asarray(fa.data).T, np.asarray(fb.data).T
+    k = min(pose.candidates, len(tgt)) if pose is not None else 1
+    _, near = cKDTree(tb).query(ta, k=k)
+    near = near.reshape(len(src), k)
+    _, back = cKDTree(ta).query(tb)
+    mutual = np.nonzero(back[near[:, 0]] == np.arange(len(src)))[0]
+    moved = src[mutual] @ t[:3, :3].T + t[:3, 3]
+    share = np.linalg.norm(moved - tgt[near[mutual, 0]], axis=1) < dist
+    share = float(share.mean()) if len(mutual) else 0.0
+    if pose is None or not pose.candidate_iters:
+        return t, share
+    return refine_with(src, tgt, near, t, pose), share

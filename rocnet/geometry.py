@@ -50,6 +50,13 @@ def object_radius(points: np.ndarray) -> float:
     return float(np.linalg.norm(points - points.mean(0), axis=1).max())
 
 
+def collinear(points: np.ndarray, tol: float = 1e-6) -> bool:
+    """Whether (N, 3) points lie on one line (to ``tol`` of their spread): no rigid pose
+    between two such clouds is determined, the turn about the line being free."""
+    s = np.linalg.svd(points - points.mean(0), compute_uv=False)
+    return bool(s[1] <= tol * s[0])
+
+
 def random_pose(
     rng: np.random.Generator, max_angle_deg: float = 45.0, max_translation: float = 0.5
 ) -> np.ndarray:

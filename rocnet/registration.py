@@ -19,8 +19,15 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from rocnet.config import ModelConfig, PoseConfig
-from rocnet.fpfh import BaselineParams, cloud, fpfh_ransac
-from rocnet.geometry import apply_transform, compose, make_transform, object_radius, similarity
+from rocnet.fpfh import BaselineParams, cloud, found_nothing, fpfh_pose
+from rocnet.geometry import (
+    apply_transform,
+    collinear,
+    compose,
+    make_transform,
+    object_radius,
+    similarity,
+)
 from rocnet.io import validate_cloud
 from rocnet.matching import mutual_max
 from rocnet.model import RoCNet
@@ -555,10 +562,14 @@ def register(
 def fall_back(result: RegistrationResult, prep: Prepared, clouds, pose: PoseConfig) -> None:
     """``PoseConfig.fallback="fpfh"`` on a result that is not reliable: FPFH + RANSAC on the
     network's subsampled clouds (``prep``), ICP where ``pose.icp``, its fitness on the
-    ``whole_clouds`` as the network's pose's; ``result`` takes that pose where it fits better."""
+    ``whole_clouds`` as the network's pose's; ``result`` takes that pose where it fits better
+    and at least ``fallback_min_match_inliers`` of FPFH's own matches fit it. Not on collinear
+    clouds, where no pose is determined (the network's RANSAC says so)."""
     t = time.perf_counter()
-    found = fpfh_ransac(prep.src, prep.tgt, BaselineParams(seed=pose.seed), pose)
-    if not np.array_equal(found, np.eye(4)):  # Open3D's answer when nothing fits
+    if collinear(prep.src) or collinear(prep.tgt):
+        return
+    found, share = fpfh_pose(prep.src, prep.tgt, BaselineParams(seed=pose.seed), pose)
+    if not found_nothing(found) and share >= pose.fallback_min_match_inliers:
         if pose.icp:
             found = icp_on(clouds, found, pose)
         fitness, rmse = quality(clouds, found, pose)

@@ -119,10 +119,10 @@ def test_a_failed_pair_counts_as_identity_with_its_reason():
     assert aggregate(rows)["clean"]["oracle"]["failures"] == 1
 
 
-def test_the_fallback_methods_say_whose_pose_they_kept():
-    """rocnet_fallback beside rocnet on one pair: an untrained network's one-pass pose is not
-    reliable, the fallback's FPFH pose registers the pair, its row says so, and both rows
-    score the same network matches."""
+def test_the_rows_say_whose_pose_they_kept():
+    """rocnet (register()'s default, with its FPFH fallback) beside rocnet_alone on one pair:
+    an untrained network's one-pass pose is not reliable, the fallback's FPFH pose registers
+    the pair, its row says so, and both rows score the same network matches."""
     from datagen.sources import load_generated
     from rocnet.config import PoseConfig
 
@@ -133,7 +133,7 @@ def test_the_fallback_methods_say_whose_pose_they_kept():
     )
     pair = EvalPair("s11", "partial_noise", p.src, p.tgt, p.transform, p.corr)
     rows = evaluate_pair(
-        pair, ["rocnet", "rocnet_fallback"], {"rocnet": untrained}, PoseConfig(passes=1)
+        pair, ["rocnet_alone", "rocnet"], {"rocnet": untrained}, PoseConfig(passes=1)
     )
     alone, helped = rows
     assert alone["pose_source"] == "rocnet" and not alone["reliable"] and alone["rot_err"] > 5

@@ -6,7 +6,7 @@ from datagen.pairs import make_pair
 from datagen.sources import load_generated
 from rocnet import RoCNet, register
 from rocnet.config import PoseConfig
-from rocnet.geometry import apply_transform, rotation_angle_deg
+from rocnet.geometry import apply_transform, object_radius, rotation_angle_deg
 from rocnet.matching import mutual_max
 from rocnet.registration import prepare, select_matches
 from tests.helpers import TINY
@@ -192,28 +192,54 @@ def test_success_means_a_pose_that_passes_the_quality_thresholds():
 
 
 def test_the_fpfh_fallback_takes_over_only_where_the_network_pose_is_not_reliable():
-    """PoseConfig.fallback="fpfh": an untrained network's pose (one pass) fails its quality
-    tests, and FPFH + RANSAC on the same clouds registers the pair instead, the result saying so
-    and the matches still the network's; a reliable pose (the same network's in three passes,
-    on this easy pair) is returned as without the fallback."""
+    """PoseConfig.fallback="fpfh" (the default): an untrained network's pose (one pass) fails
+    its quality tests, and FPFH + RANSAC on the same clouds registers the pair instead, the
+    result saying so and the matches still the network's; a reliable pose (the same network's
+    in three passes, on this easy pair) is returned as without the fallback."""
     shape = load_generated(1, seed=11)[0][0]
     pair = make_pair(shape.points, "partial_noise", np.random.default_rng(11))
     torch.manual_seed(0)
     untrained = RoCNet(TINY).eval()
-    alone = register(pair.src, pair.tgt, untrained, passes=1)
-    helped = register(pair.src, pair.tgt, untrained, passes=1, fallback="fpfh")
+    alone = register(pair.src, pair.tgt, untrained, passes=1, fallback="none")
+    helped = register(pair.src, pair.tgt, untrained, passes=1)
     assert not alone.success and alone.pose_source == "rocnet"
     assert helped.success and helped.pose_source == "fpfh", helped.reason
     assert errors(helped.transform, pair.transform)[0] < 5.0
     assert helped.fitness > alone.fitness and "fallback" in helped.timings
     np.testing.assert_array_equal(helped.src_indices, alone.src_indices)
     assert helped.to_dict()["pose_source"] == "fpfh"
-    right = register(pair.src, pair.tgt, untrained, passes=3)
-    kept = register(pair.src, pair.tgt, untrained, passes=3, fallback="fpfh")
+    right = register(pair.src, pair.tgt, untrained, passes=3, fallback="none")
+    kept = register(pair.src, pair.tgt, untrained, passes=3)
     assert kept.success and kept.pose_source == "rocnet" and "fallback" not in kept.timings
     np.testing.assert_array_equal(kept.transform, right.transform)
     with pytest.raises(ValueError, match="fallback: none or fpfh"):
         register(pair.src, pair.tgt, untrained, fallback="icp")
+    with pytest.raises(ValueError, match="fallback_min_match_inliers"):
+        register(pair.src, pair.tgt, untrained, fallback_min_match_inliers=1.5)
+
+
+def test_the_fallback_refuses_fpfh_poses_that_its_own_matches_do_not_support():
+    """On virtual scans of organic shapes (smooth, without the surface detail FPFH needs) FPFH +
+    RANSAC often finds a wrong pose that fits the clouds better than an unreliable network
+    pose. Without the gate on FPFH's own matches (``fallback_min_match_inliers=0``) the fallback
+    takes such poses; with the default gate it takes none of them, and still takes a right one.
+    The network is untrained, so every network pose here is wrong and unreliable."""
+    from datagen.shapes import make_shape
+
+    torch.manual_seed(0)
+    untrained = RoCNet(TINY).eval()
+    taken = {0.0: [], 0.08: []}  # (right?) of each FPFH pose taken, per gate
+    for i in range(6):
+        shape = make_shape(i, 500 + i, 16384, "organic")
+        pair = make_pair(shape.points, "virtual_scan", np.random.default_rng(i))
+        radius = object_radius(pair.src)
+        for gate, kept in taken.items():
+            r = register(pair.src, pair.tgt, untrained, passes=1, fallback_min_match_inliers=gate)
+            if r.pose_source == "fpfh":
+                rot, trans = errors(r.transform, pair.transform)
+                kept.append(rot < 5.0 and trans < 0.05 * radius)
+    assert taken[0.0].count(False) >= 2, taken  # the wrong poses the gate is there for
+    assert taken[0.08].count(False) == 0 and taken[0.08].count(True) >= 1, taken
 
 
 def test_rotation_search_registers_a_scan_turned_beyond_the_training_range():
