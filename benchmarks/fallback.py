@@ -30,8 +30,8 @@ def main() -> None:
     ap.add_argument("suite", type=Path, help="a scan_suite.sh output folder")
     args = ap.parse_args()
     print(
-        "| set | pairs | not reliable (fallback ran) | its pose kept | right: rocnet / with "
-        "fallback | made right / made wrong | s a pair where it ran: rocnet / with fallback "
+        "| set | pairs | not reliable (fallback ran) | its pose kept | right: alone / with "
+        "fallback | made right / made wrong | s a pair where it ran: alone / with fallback "
         "| where it did not |"
     )
     print("|---|---:|---:|---:|---:|---:|---:|---:|")

@@ -171,6 +171,7 @@ def run_method(
         "network_pass": r.network_pass,
         "orientations": r.orientations,
         "pose_source": r.pose_source,
+        "fallback_match_inliers": r.fallback_match_inliers,
     }
     matches = np.stack([r.src_indices, r.tgt_indices], 1)
     return r.transform, r.pose_found, r.reason, matches, quality

@@ -62,6 +62,9 @@ class RegistrationResult:
     # whose pose ``transform`` is: "rocnet", or "fpfh" where PoseConfig.fallback's fitted better
     # (the matches above stay the network's)
     pose_source: str = "rocnet"
+    # where the fallback ran: the share of FPFH's own matches that fit its pose (its gate,
+    # ``fallback_min_match_inliers``); None where it did not run
+    fallback_match_inliers: float | None = None
 
     @property
     def match_inlier_ratio(self) -> float:
@@ -96,6 +99,7 @@ class RegistrationResult:
             "network_pass": self.network_pass,
             "orientations": self.orientations,
             "pose_source": self.pose_source,
+            "fallback_match_inliers": self.fallback_match_inliers,
         }
 
 
@@ -569,6 +573,7 @@ def fall_back(result: RegistrationResult, prep: Prepared, clouds, pose: PoseConf
     if collinear(prep.src) or collinear(prep.tgt):
         return
     found, share = fpfh_pose(prep.src, prep.tgt, BaselineParams(seed=pose.seed), pose)
+    result.fallback_match_inliers = share
     if not found_nothing(found) and share >= pose.fallback_min_match_inliers:
         if pose.icp:
             found = icp_on(clouds, found, pose)

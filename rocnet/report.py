@@ -63,6 +63,7 @@ CSV_FIELDS = (
     "network_pass",
     "orientations",
     "pose_source",
+    "fallback_match_inliers",
     "node_id",
 )
 

@@ -122,7 +122,8 @@ def test_a_failed_pair_counts_as_identity_with_its_reason():
 def test_the_rows_say_whose_pose_they_kept():
     """rocnet (register()'s default, with its FPFH fallback) beside rocnet_alone on one pair:
     an untrained network's one-pass pose is not reliable, the fallback's FPFH pose registers
-    the pair, its row says so, and both rows score the same network matches."""
+    the pair, its row says so and how far FPFH's own matches support it, and both rows score
+    the same network matches."""
     from datagen.sources import load_generated
     from rocnet.config import PoseConfig
 
@@ -139,6 +140,9 @@ def test_the_rows_say_whose_pose_they_kept():
     assert alone["pose_source"] == "rocnet" and not alone["reliable"] and alone["rot_err"] > 5
     assert helped["pose_source"] == "fpfh" and helped["reliable"] and helped["rot_err"] < 5
     assert helped["kc_inlier_ratio"] == alone["kc_inlier_ratio"]
+    # the gate's share is recorded where the fallback ran, and passed the gate where it was kept
+    assert alone["fallback_match_inliers"] is None
+    assert helped["fallback_match_inliers"] >= PoseConfig().fallback_min_match_inliers
 
 
 def test_recall_is_reported_by_the_true_rotation_of_the_pairs():
