@@ -87,6 +87,12 @@ def models_to_score(cfg: EvalConfig, cache: str) -> tuple[dict, ModelRef | None,
 def evaluate(cfg: EvalConfig, progress: bool = True) -> dict:
     """The whole evaluation. Returns {"table", "rows", "run_id", "model", "promoted", ...}."""
     methods = check_methods(cfg.methods)
+    if cfg.promote and cfg.pose.fallback != "none":  # promotion compares the models' own poses
+        print(
+            "evaluate: promote scores the network's pose alone (pose.fallback=none)",
+            file=sys.stderr,
+        )
+        cfg = dataclasses.replace(cfg, pose=dataclasses.replace(cfg.pose, fallback="none"))
     uses_model = [m for m in methods if m in MODEL_METHODS]
     if uses_model and not cfg.model:
         raise ValueError(f"--model: needed by methods {uses_model}")
@@ -214,6 +220,13 @@ def ransac_words(pose: PoseConfig) -> str:
             f"; RoCNet in up to {pose.passes} network passes, each after the first on src "
             "moved by the pose so far, kept while its RANSAC inliers do not fall"
         )
+    if pose.fallback == "fpfh":
+        words += (
+            "; where RoCNet's pose is not reliable, FPFH + RANSAC's where it fits better and "
+            f"at least {pose.fallback_min_match_inliers:g} of its own matches fit it"
+        )
+    else:
+        words += "; RoCNet's pose alone (no FPFH fallback)"
     return words
 
 

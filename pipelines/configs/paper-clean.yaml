@@ -37,6 +37,5 @@ train:
   model_name: rocnet-paper-clean
 evaluate:
   methods: [rocnet, rocnet_svd, rocnet_icp, icp, fpfh_ransac, fpfh_ransac_icp, fpfh_fgr]
-  pose: {fallback: none}     # the paper's pose: the network's alone, no FPFH fallback
   workers: 16
   promote: true

@@ -232,7 +232,8 @@ def test_a_killed_actor_loses_no_pair(registry, tmp_path, monkeypatch):
 
 def test_promotion_is_decided_on_the_same_pairs(registry, overfit):
     """v2 (overfitted on one pair) against the @champion v1 (random weights), on that pair:
-    v2 wins and becomes the champion; the reason is in the report."""
+    v2 wins and becomes the champion; the reason is in the report. The networks' own poses
+    are compared, without register()'s FPFH fallback."""
     root, _ = registry
     p = overfit.pair
     shape = SourceShape(p.src, "overfit")
@@ -254,7 +255,12 @@ def test_promotion_is_decided_on_the_same_pairs(registry, overfit):
     assert result["promoted"], result["why"]
     assert "rot_err_median" in result["why"] and "champion" in result["why"]
     assert int(mlflow.MlflowClient().get_model_version_by_alias("tiny", "champion").version) == 2
-    assert "promotion to @champion: yes" in (root / "promote" / "report.md").read_text()
+    report = (root / "promote" / "report.md").read_text()
+    assert "promotion to @champion: yes" in report
+    # the models are compared on their own poses: the default FPFH fallback did not run, not
+    # even for the random champion, whose poses are all unreliable
+    assert all(r["fallback_match_inliers"] is None for r in result["rows"])
+    assert "RoCNet's pose alone" in report
     mlflow.MlflowClient().set_registered_model_alias("tiny", "champion", 1)  # restore
 
 

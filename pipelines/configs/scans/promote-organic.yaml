@@ -11,7 +11,3 @@ methods: [rocnet, fpfh_ransac]
 promote: true
 out: runs/scans/eval-promote-organic
 tracking_uri: sqlite:///runs/scans/mlruns.db
-# The networks' own poses, as when this rule was chosen: since session 27 register() falls back
-# on FPFH + RANSAC by default, and the rule compares models, not the fallback.
-pose:
-  fallback: none
