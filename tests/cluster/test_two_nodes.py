@@ -246,6 +246,8 @@ def test_the_evaluator_runs_on_both_nodes_and_loses_no_pair_to_a_dead_node(clust
     save_checkpoint(ckpt, RoCNet(TINY).eval())
     # Enough pairs that the head's actor alone takes several seconds (about 25 ms a pair once
     # warm): the worker node's actor starts later, and a job of 40 pairs could end without it.
+    # The network's pose alone: this untrained model's poses are never reliable, and the default
+    # FPFH fallback would run on every pair.
     n = 400
     job = cluster.rocnet(
         "evaluate",
@@ -264,6 +266,7 @@ def test_the_evaluator_runs_on_both_nodes_and_loses_no_pair_to_a_dead_node(clust
         "source.count=8",
         "params.num_points=256",
         "params.partial_points=192",
+        "pose.fallback=none",
         cwd=tmp_path,
     )
     progress = Progress(job)  # kill the worker node once both actors have scored pairs

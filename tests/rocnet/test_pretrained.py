@@ -84,7 +84,8 @@ def test_further_network_passes_register_more_low_overlap_pairs():
     truth = np.stack([pair.transform for pair in pairs])
     recall, median, inliers = {}, {}, {}
     for n in (1, default):
-        results = [register(pair.src, pair.tgt, model, passes=n) for pair in pairs]
+        # the network's own poses: the FPFH fallback would mend some of either kind's misses
+        results = [register(pair.src, pair.tgt, model, passes=n, fallback="none") for pair in pairs]
         rot, trans = pair_errors(np.stack([r.transform for r in results]), truth)
         recall[n], median[n] = np.mean((rot < 5) & (trans < 0.05)), np.median(rot)
         inliers[n] = np.array([r.inlier_count for r in results])
