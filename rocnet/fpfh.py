@@ -17,6 +17,7 @@ import open3d as o3d
 from scipy.spatial import cKDTree
 
 from rocnet.config import PoseConfig
+from rocnet.geometry import apply_transform
 from rocnet.ransac import refine_with
 
 
@@ -102,7 +103,7 @@ def fpfh_pose(
     near = near.reshape(len(src), k)
     _, back = cKDTree(ta).query(tb)
     mutual = np.nonzero(back[near[:, 0]] == np.arange(len(src)))[0]
-    moved = src[mutual] @ t[:3, :3].T + t[:3, 3]
+    moved = apply_transform(src[mutual], t)
     share = np.linalg.norm(moved - tgt[near[mutual, 0]], axis=1) < dist
     share = float(share.mean()) if len(mutual) else 0.0
     if pose is None or not pose.candidate_iters:
