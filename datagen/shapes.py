@@ -9,6 +9,10 @@
 - ``sculpted``: organic bodies with what they lack: flat faces beside the curved ones (1 to 3
   plane cuts, as a statue's base), thin parts (1 to 3 rods, as limbs, tails and staffs) and a
   hole (a handle, in half the categories).
+- ``detailed``: the organic shapes (the same bodies, category for category and seed for seed)
+  with the fine relief of real surfaces, which
+  the other families lack: folds (sharp ridges and creases, 10 to 20 cycles around) and ripples
+  at 24 and 48 cycles (each fold and ripple 0.008 to 0.03 radii high), on a finer icosphere.
 
 A shape is deterministic from (family, category, seed), sampled on its surface by area and
 scaled into the unit sphere as ModelNet40 objects are.
@@ -28,7 +32,7 @@ from rocnet.geometry import sample_surface
 PRIMITIVES = ("box", "cylinder", "cone", "torus", "sphere", "arrow", "tetrahedron", "octahedron")
 NUM_CATEGORIES = 24  # per family
 # family -> its shapes' name prefix
-FAMILIES = {"primitives": "gen", "organic": "org", "sculpted": "scu"}
+FAMILIES = {"primitives": "gen", "organic": "org", "sculpted": "scu", "detailed": "det"}
 
 
 @dataclass(frozen=True)
@@ -92,6 +96,8 @@ def make_shape(
         return _organic_shape(category, seed, num_points)
     if family == "sculpted":
         return _sculpted_shape(category, seed, num_points)
+    if family == "detailed":
+        return _detailed_shape(category, seed, num_points)
     rng = np.random.default_rng([category, seed])
     parts = []
     for kind, size, centre, rotvec in category_recipe(category):
@@ -141,9 +147,10 @@ def organic_recipe(
 
 
 @functools.cache
-def _icosphere() -> tuple[np.ndarray, np.ndarray]:
-    """The unit icosphere, made once: vertices (10,242, 3) and triangles (20,480, 3)."""
-    mesh = o3d.geometry.TriangleMesh.create_icosahedron(1.0).subdivide_midpoint(5)
+def _icosphere(subdivisions: int = 5) -> tuple[np.ndarray, np.ndarray]:
+    """The unit icosphere, made once per level: vertices (10 * 4^s + 2, 3) and triangles
+    (20 * 4^s, 3); (10,242, 3) and (20,480, 3) at the default 5."""
+    mesh = o3d.geometry.TriangleMesh.create_icosahedron(1.0).subdivide_midpoint(subdivisions)
     v = np.asarray(mesh.vertices)
     return v / np.linalg.norm(v, axis=1, keepdims=True), np.asarray(mesh.triangles)
 
@@ -179,6 +186,40 @@ def _organic_shape(category: int, seed: int, num_points: int) -> Shape:
     points = sample_surface(vertices, triangles, num_points, rng)
     return Shape(
         _unit(points), category=category, name=f"{FAMILIES['organic']}{category:02d}", seed=seed
+    )
+
+
+def _relief(u: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Fine relief (V,) over directions u (V, 3): folds, each 1 - |sin| of a plane wave (a sharp
+    crease every half cycle, 10 to 20 cycles around, 0.03 radii high at most), under ripples at
+    24 and 48 cycles (sums of six plane waves, 0.015 and 0.008 radii high)."""
+    relief = np.zeros(len(u))
+    for _ in range(3):
+        w = rng.normal(size=3)
+        w *= rng.uniform(10, 20) / np.linalg.norm(w)
+        relief += 0.03 * rng.uniform(0.5, 1.0) * (1 - np.abs(np.sin(u @ w + rng.uniform(0, np.pi))))
+    for cycles, height in ((24.0, 0.015), (48.0, 0.008)):
+        waves = rng.normal(size=(6, 3))
+        waves /= np.linalg.norm(waves, axis=1, keepdims=True)
+        phase = rng.uniform(0, 2 * np.pi, size=6)
+        relief += height * np.sin(cycles * (u @ waves.T) + phase).sum(1) / np.sqrt(6)
+    return relief
+
+
+def _detailed_shape(category: int, seed: int, num_points: int) -> Shape:
+    """``_organic_shape``'s shape of the same category and seed (the same body, bumps and
+    stretch) with fine relief (``_relief``, its own draws) on the 40,962-vertex icosphere (8
+    vertices or more to a cycle of the finest ripples): the organic shape with and without relief
+    side by side."""
+    rng = np.random.default_rng([category, seed, 1])
+    u, triangles = _icosphere(6)
+    recipe = organic_recipe(category)
+    r = _organic_radius(u, recipe, rng)
+    stretch = recipe[0] * rng.uniform(0.85, 1.15, size=3)
+    r = np.maximum(r + _relief(u, np.random.default_rng([category, seed, 3])), 0.3)
+    points = sample_surface(u * r[:, None] * stretch, triangles, num_points, rng)
+    return Shape(
+        _unit(points), category=category, name=f"{FAMILIES['detailed']}{category:02d}", seed=seed
     )
 
 

@@ -247,7 +247,7 @@ class SourceConfig:
     unseen_categories: bool = False  # DCP / PRNet: train on labels 0-19, test on 20-39
     count: int = 240  # generated shapes
     seed: int = 0  # generated shapes
-    family: str = "primitives"  # generated shapes: primitives or organic (datagen/shapes.py)
+    family: str = "primitives"  # generated shapes: a family of datagen/shapes.py
     points: int = 4096  # generated shapes: surface samples each (virtual scans want 16,384)
 
     def __post_init__(self):

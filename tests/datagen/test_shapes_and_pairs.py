@@ -18,7 +18,8 @@ def test_shapes_are_deterministic_and_inside_the_unit_sphere(family):
         assert r.max() == pytest.approx(1.0) and np.abs(a.points.mean(0)).max() < 1e-9
     one, two = make_shape(0, 1, family=family), make_shape(0, 2, family=family)
     assert not np.allclose(one.points, two.points)
-    assert one.name == {"primitives": "gen00", "organic": "org00", "sculpted": "scu00"}[family]
+    names = {"primitives": "gen00", "organic": "org00", "sculpted": "scu00", "detailed": "det00"}
+    assert one.name == names[family]
     if family != "primitives":  # the same category and seed in another family: another shape
         assert not np.allclose(one.points, make_shape(0, 1).points)
 
@@ -44,11 +45,11 @@ def fit_under_turns(points: np.ndarray, radius: float = 0.03) -> float:
     return max(np.mean(tree.query(a @ q.as_matrix().T)[0] < radius) for q in turns) / unturned
 
 
-@pytest.mark.parametrize("family", ["organic", "sculpted"])
+@pytest.mark.parametrize("family", ["organic", "sculpted", "detailed"])
 def test_organic_shapes_have_no_symmetry_a_pose_could_hide_behind(family):
-    """Every turn of 10 degrees or more about a principal axis loses an organic or sculpted
-    shape at least a tenth of its fit to itself, so the fit can tell a wrong pose from the right
-    one; a vase turned about its axis loses nothing."""
+    """Every turn of 10 degrees or more about a principal axis loses an organic, sculpted or
+    detailed shape at least a tenth of its fit to itself, so the fit can tell a wrong pose from
+    the right one; a vase turned about its axis loses nothing."""
     fits = [fit_under_turns(make_shape(c, 9, 8192, family).points) for c in range(24)]
     assert max(fits) < 0.9
     g = np.random.default_rng(0).uniform(size=(8192, 2)) * [2 * np.pi, 1]
@@ -70,6 +71,27 @@ def test_sculpted_shapes_have_flat_faces_that_organic_ones_lack():
     for c in range(NUM_CATEGORIES):
         assert largest_plane_share(make_shape(c, 9, 2048, "sculpted").points) > 0.07, c
         assert largest_plane_share(make_shape(c, 9, 2048, "organic").points) < 0.06, c
+
+
+def surface_variation(points: np.ndarray, k: int = 24) -> float:
+    """The median over points of the smallest PCA eigenvalue's share in the point's ``k``
+    neighbours: 0 on a plane, larger where the surface bends within the neighbourhood."""
+    _, idx = cKDTree(points).query(points, k=k)
+    nb = points[idx] - points[idx].mean(1, keepdims=True)
+    ev = np.linalg.eigvalsh(np.einsum("nki,nkj->nij", nb, nb))
+    return float(np.median(ev[:, 0] / ev.sum(1)))
+
+
+def test_detailed_shapes_are_the_organic_ones_with_fine_relief():
+    """A detailed shape is the organic shape of its category and seed, within 0.03 radii at the
+    median (its three folds add 0.09 radii at most, 0.025 on average), and rougher at the scale
+    of 24 neighbours in 8,192 points (about 0.05 radii): at least 1.5 times the surface
+    variation (1.7 to 3.2 measured)."""
+    for c in range(NUM_CATEGORIES):
+        organic = make_shape(c, 9, 8192, "organic").points
+        detailed = make_shape(c, 9, 8192, "detailed").points
+        assert np.median(cKDTree(organic).query(detailed)[0]) < 0.03, c
+        assert surface_variation(detailed) > 1.5 * surface_variation(organic), c
 
 
 def correspondence_error(pair):
