@@ -10,9 +10,9 @@
   plane cuts, as a statue's base), thin parts (1 to 3 rods, as limbs, tails and staffs) and a
   hole (a handle, in half the categories).
 - ``detailed``: the organic shapes (the same bodies, category for category and seed for seed)
-  with the fine relief of real surfaces, which
-  the other families lack: folds (sharp ridges and creases, 10 to 20 cycles around) and ripples
-  at 24 and 48 cycles (each fold and ripple 0.008 to 0.03 radii high), on a finer icosphere.
+  with the fine relief of real surfaces, which the other families lack: folds (sharp ridges and
+  creases, 10 to 20 cycles around) and ripples at 24 and 48 cycles (each fold and ripple 0.008
+  to 0.03 radii high), on a finer icosphere.
 
 A shape is deterministic from (family, category, seed), sampled on its surface by area and
 scaled into the unit sphere as ModelNet40 objects are.

@@ -20,7 +20,8 @@ os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
 # `make test` runs one pytest-xdist worker per core. Each worker, and each process it starts
 # (CLI runs, torchrun ranks, Ray workers), gets its share of the cores: torch's default of one
 # thread per core in every worker oversubscribes them, and its threads then wait on each other
-# (on 2 cores, two concurrent 2-thread registrations ran 4 times slower than two 1-thread ones).
+# (on 2 cores, two concurrent 2-thread registrations took 2.4 times as long a pair as two
+# 1-thread ones: benchmarks/threads.py, docs/benchmarks.md).
 _workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
 if _workers > 1:
     os.environ.setdefault("OMP_NUM_THREADS", str(max(1, len(os.sched_getaffinity(0)) // _workers)))
