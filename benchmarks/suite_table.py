@@ -2,9 +2,10 @@
 each model's RoCNet row (``register()``'s default: with the FPFH fallback since session 27, the
 network alone before) and its network-alone row where the suite ran one (and their ICP rows
 with ``--icp-all``), the last model's ICP rows, and the classical rows measured beside the last
-model on the same pairs.
+model on the same pairs (or in the suite ``--baselines`` names, e.g. beside an older model).
 
     python benchmarks/suite_table.py SUITE_DIR [SUITE_DIR ...] --names v4 v5u v5 [--icp-all]
+        [--baselines SUITE_DIR]
 """
 
 from __future__ import annotations
@@ -50,12 +51,14 @@ def main() -> None:
     ap.add_argument("suites", type=Path, nargs="+", help="oldest first; the last has baselines")
     ap.add_argument("--names", nargs="+", help="one per suite (default v1, v2, ...)")
     ap.add_argument("--icp-all", action="store_true", help="every model's ICP row, not the last's")
+    ap.add_argument("--baselines", type=Path, help="the suite with the classical rows (the last)")
     args = ap.parse_args()
     names = args.names or [f"v{i + 1}" for i in range(len(args.suites))]
     if len(names) != len(args.suites):
         ap.error(f"{len(args.suites)} suites but {len(names)} names")
     runs = [tables(folder) for folder in args.suites]
     last = len(runs) - 1
+    baselines = tables(args.baselines) if args.baselines else runs[-1]
     for key in runs[-1]:
         print(f"\n**{key}**\n")
         rows = []
@@ -65,12 +68,12 @@ def main() -> None:
                 if m in run.get(key, {}) and (not icp or args.icp_all or i == last):
                     rows.append((f"RoCNet {name}{suffix}", run[key][m]))
         rows += [
-            (label, runs[-1][key][m])
+            (label, baselines[key][m])
             for m, label in (
                 ("fpfh_ransac", "FPFH + RANSAC"),
                 ("fpfh_ransac_icp", "FPFH + RANSAC + ICP"),
             )
-            if m in runs[-1][key]
+            if m in baselines.get(key, {})
         ]
         print(markdown_table(dict(rows), COLUMNS))
 
