@@ -1,7 +1,8 @@
-# Candidate v20 (issue 14, session 28), new training pairs: 300 detailed generated shapes (the
-# organic shapes with fine relief, source.family: detailed; seeds 45000..45299, in no other set)
-# at 1,024 points per cloud, in v19's mix (half cut virtual scans). The question: does training
-# on surface relief, which real scans have and the other families lack, move the matches?
+# v20 (issue 14; configured in session 28, shipped in session 29), new training pairs: 300
+# detailed generated shapes (the organic shapes with fine relief, source.family: detailed; seeds
+# 45000..45299, in no other set) at 1,024 points per cloud, in v19's mix (half cut virtual
+# scans). The question: does training on surface relief, which real scans have and the other
+# families lack, move the matches? (docs/method.md, "Surface relief": by as much as more data.)
 source:
   kind: generated
   family: detailed
