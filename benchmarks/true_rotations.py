@@ -18,7 +18,7 @@ from pipelines.evaluate import EvalConfig
 from rocnet.config import load_config
 from rocnet.evaluation import recall_by_rotation
 from rocnet.geometry import rotation_angle_deg
-from rocnet.report import rotation_table
+from rocnet.report import binned_table
 
 
 def main() -> None:
@@ -38,7 +38,7 @@ def main() -> None:
         r.update(true_rot_deg=angle[r["pair"]], rot_err=float(r["rot_err"]))
         r.update(trans_err=float(r["trans_err"]), radius=float(r["radius"]))
     for protocol, methods in recall_by_rotation(rows).items():
-        print(f"**{protocol}** ({args.run})\n\n{rotation_table(methods)}\n")
+        print(f"**{protocol}** ({args.run})\n\n{binned_table(methods, ' deg')}\n")
 
 
 if __name__ == "__main__":

@@ -41,6 +41,7 @@ from rocnet.geometry import (
     object_radius,
     random_pose,
     random_turn,
+    scan_overlap,
     turn_cloud,
 )
 
@@ -152,26 +153,6 @@ def mutual_nearest(src: np.ndarray, tgt: np.ndarray, transform: np.ndarray, radi
     i = np.arange(len(src))
     ok = (i_back[j] == i) & (d_st < radius)
     return np.stack([i[ok], j[ok]], axis=1).astype(np.int32)
-
-
-def scan_overlap(
-    a: np.ndarray, b: np.ndarray, radius_ratio: float = 0.02, size: int = 16384
-) -> float:
-    """How much of the surface two scans (N, 3) and (M, 3), in one frame, share: the larger of
-    the two shares of a scan's points with a point of the other within r, as virtual_scan's
-    |V1 & V2| / min(|V1|, |V2|). r is ``radius_ratio`` times ``a``'s radius, or twice the
-    scans' median point spacing where that is larger (sparse scans). Each scan is thinned to at
-    most ``size`` points first (a fixed draw, so the figure is reproducible)."""
-    fixed = np.random.default_rng(0)
-    a, b = (c[fixed.permutation(len(c))[:size]] if len(c) > size else c for c in (a, b))
-    trees = cKDTree(a), cKDTree(b)
-    spacing = max(
-        float(np.median(t.query(c, k=2)[0][:, 1])) for t, c in zip(trees, (a, b), strict=True)
-    )
-    r = max(radius_ratio * object_radius(a), 2 * spacing)
-    near_a = trees[1].query(a, distance_upper_bound=r)[0] < r
-    near_b = trees[0].query(b, distance_upper_bound=r)[0] < r
-    return float(max(near_a.mean(), near_b.mean()))
 
 
 def _noise(shape, rng, p: ProtocolParams) -> np.ndarray:

@@ -22,13 +22,12 @@ from datagen.pairs import (
     ProtocolParams,
     make_pair,
     make_real_pair,
-    scan_overlap,
     turn_pair,
 )
 from datagen.sources import SourceShape
 from rocnet.config import ModelConfig
 from rocnet.data import encode_sample
-from rocnet.geometry import apply_transform
+from rocnet.geometry import apply_transform, scan_overlap
 from rocnet.io import atomic_write
 from rocnet.registration import prepare
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from rocnet.baselines import BASELINES, BaselineParams, classical_register
 from rocnet.config import PoseConfig
-from rocnet.geometry import object_radius, rotation_angle_deg
+from rocnet.geometry import apply_transform, object_radius, rotation_angle_deg, scan_overlap
 from rocnet.metrics import (
     SelfMaps,
     match_inliers,
@@ -108,22 +108,40 @@ def relative_recalls(group: list[dict], symmetric: bool = False) -> dict[str, fl
 # Bins of the true rotation angle (degrees) for ``recall_by_rotation``: how far a method
 # reaches beyond the rotations it was trained on (real scans differ by their view change).
 ROTATION_BINS = (0.0, 30.0, 60.0, 90.0, 180.0)
+# Bins of a pair's overlap (``geometry.scan_overlap`` under the true pose) for
+# ``recall_by_overlap``: where a method stops as the two clouds share less.
+OVERLAP_BINS = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+
+Binned = dict[str, dict[str, dict[str, tuple[float, int]]]]
 
 
-def recall_by_rotation(rows: list[dict]) -> dict[str, dict[str, dict[str, tuple[float, int]]]]:
+def recall_by(rows: list[dict], key: str, edges: tuple[float, ...]) -> Binned:
     """Rows -> {protocol: {method: {"[lo, hi)": (recall (5 deg, 0.05r), pairs)}}}, the pairs
-    binned by the angle of their true rotation (``true_rot_deg``); empty bins are left out."""
+    binned by ``row[key]`` on ``edges`` (the last bin holds its upper edge too); rows without
+    ``key`` and empty bins are left out."""
     deg, dist = RELATIVE_RECALLS[0]
-    key = f"recall_{deg:g}deg_{dist:g}r"
+    recall = f"recall_{deg:g}deg_{dist:g}r"
     groups: dict[tuple[str, str, int], list[dict]] = defaultdict(list)
     for r in rows:
-        b = int(np.searchsorted(ROTATION_BINS, r["true_rot_deg"], side="right")) - 1
-        groups[r["protocol"], r["method"], min(max(b, 0), len(ROTATION_BINS) - 2)].append(r)
-    out: dict[str, dict[str, dict[str, tuple[float, int]]]] = defaultdict(dict)
+        if r.get(key) is None:
+            continue
+        b = int(np.searchsorted(edges, r[key], side="right")) - 1
+        groups[r["protocol"], r["method"], min(max(b, 0), len(edges) - 2)].append(r)
+    out: Binned = defaultdict(dict)
     for (protocol, method, b), group in sorted(groups.items(), key=lambda kv: kv[0][2]):
-        label = f"[{ROTATION_BINS[b]:g}, {ROTATION_BINS[b + 1]:g})"
-        out[protocol].setdefault(method, {})[label] = (relative_recalls(group)[key], len(group))
+        label = f"[{edges[b]:g}, {edges[b + 1]:g}{']' if b == len(edges) - 2 else ')'}"
+        out[protocol].setdefault(method, {})[label] = (relative_recalls(group)[recall], len(group))
     return dict(out)
+
+
+def recall_by_rotation(rows: list[dict]) -> Binned:
+    """``recall_by`` the angle of the pairs' true rotation (``true_rot_deg``, degrees)."""
+    return recall_by(rows, "true_rot_deg", ROTATION_BINS)
+
+
+def recall_by_overlap(rows: list[dict]) -> Binned:
+    """``recall_by`` the pairs' ``overlap`` (what the two clouds share under the true pose)."""
+    return recall_by(rows, "overlap", OVERLAP_BINS)
 
 
 def check_methods(methods) -> tuple[str, ...]:
@@ -190,6 +208,7 @@ def evaluate_pair(
     pose, baseline, models = pose or PoseConfig(), baseline or BaselineParams(), models or {}
     rows = []
     maps = SelfMaps(pair.shape) if pair.shape is not None else None  # once for all methods
+    overlap = scan_overlap(apply_transform(pair.src, pair.pose), pair.tgt)  # and once this
     for method in check_methods(methods):
         t0 = time.perf_counter()
         try:
@@ -213,6 +232,7 @@ def evaluate_pair(
             "seconds": seconds,
             "radius": object_radius(pair.src),
             "true_rot_deg": float(rotation_angle_deg(np.asarray(pair.pose)[:3, :3])),
+            "overlap": overlap,
             "transform": transform.ravel().tolist(),
             "pose": np.asarray(pair.pose).ravel().tolist(),
             **quality,

@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 
@@ -234,3 +235,23 @@ def sample_surface(
     u, v = np.where(flip, 1 - u, u), np.where(flip, 1 - v, v)
     t = tri[face]
     return t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])
+
+
+def scan_overlap(
+    a: np.ndarray, b: np.ndarray, radius_ratio: float = 0.02, size: int = 16384
+) -> float:
+    """How much of the surface two scans (N, 3) and (M, 3), in one frame, share: the larger of
+    the two shares of a scan's points with a point of the other within r, as virtual_scan's
+    |V1 & V2| / min(|V1|, |V2|). r is ``radius_ratio`` times ``a``'s radius, or twice the
+    scans' median point spacing where that is larger (sparse scans). Each scan is thinned to at
+    most ``size`` points first (a fixed draw, so the figure is reproducible)."""
+    fixed = np.random.default_rng(0)
+    a, b = (c[fixed.permutation(len(c))[:size]] if len(c) > size else c for c in (a, b))
+    trees = cKDTree(a), cKDTree(b)
+    spacing = max(
+        float(np.median(t.query(c, k=2)[0][:, 1])) for t, c in zip(trees, (a, b), strict=True)
+    )
+    r = max(radius_ratio * object_radius(a), 2 * spacing)
+    near_a = trees[1].query(a, distance_upper_bound=r)[0] < r
+    near_b = trees[0].query(b, distance_upper_bound=r)[0] < r
+    return float(max(near_a.mean(), near_b.mean()))

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rocnet.evaluation import recall_by_rotation
+from rocnet.evaluation import recall_by_overlap, recall_by_rotation
 from rocnet.geometry import apply_transform
 from rocnet.io import atomic_write
 from rocnet.metrics import match_inliers
@@ -50,6 +50,7 @@ CSV_FIELDS = (
     "seconds",
     "radius",
     "true_rot_deg",
+    "overlap",
     "sym_rot_err",
     "sym_trans_err",
     "kc_inlier_ratio",
@@ -89,11 +90,11 @@ def markdown_table(
     return "\n".join(lines)
 
 
-def rotation_table(methods: dict[str, dict[str, tuple[float, int]]]) -> str:
-    """{method: {bin: (recall, pairs)}} (``evaluation.recall_by_rotation``) -> Markdown: one
-    column per bin of the true rotation, "recall (pairs)" in each cell."""
+def binned_table(methods: dict[str, dict[str, tuple[float, int]]], unit: str = "") -> str:
+    """{method: {bin: (recall, pairs)}} (``evaluation.recall_by``) -> Markdown: one column per
+    bin (its name followed by ``unit``), "recall (pairs)" in each cell."""
     bins = list(dict.fromkeys(b for cells in methods.values() for b in cells))
-    lines = ["| method | " + " | ".join(f"{b} deg" for b in bins) + " |"]
+    lines = ["| method | " + " | ".join(f"{b}{unit}" for b in bins) + " |"]
     lines.append("|---|" + "---:|" * len(bins))
     for method, cells in methods.items():
         row = [f"{cells[b][0]:.2f} ({cells[b][1]})" if b in cells else "-" for b in bins]
@@ -239,12 +240,23 @@ def write_report(
             cdf_figure(rows, protocol, png)
             md += [f"![error CDF, {protocol}](figures/{png.name})", ""]
             written.append(png)
-    by_rotation = recall_by_rotation([r for r in rows if "true_rot_deg" in r])
+    by_rotation = recall_by_rotation(rows)
     if by_rotation:
         md += ["## Recall (5deg, 0.05r) by the true rotation", ""]
         md += ["Pairs binned by the angle of their true rotation; pairs in brackets.", ""]
         for protocol, methods in by_rotation.items():
-            md += [f"**{protocol}**", "", rotation_table(methods), ""]
+            md += [f"**{protocol}**", "", binned_table(methods, " deg"), ""]
+    by_overlap = recall_by_overlap(rows)
+    if by_overlap:
+        md += ["## Recall (5deg, 0.05r) by overlap", ""]
+        md += [
+            "Pairs binned by what the two clouds share under the true pose (the larger of the two "
+            "shares of a cloud's points within 0.02 radii, or two point spacings, of the other "
+            "cloud: `geometry.scan_overlap`); pairs in brackets.",
+            "",
+        ]
+        for protocol, methods in by_overlap.items():
+            md += [f"**{protocol}**", "", binned_table(methods), ""]
     failed = [r for r in rows if not r["success"]]
     if failed:
         md += ["## Failures", "", "Counted in every error metric as the identity transform.", ""]

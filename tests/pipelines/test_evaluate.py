@@ -26,12 +26,18 @@ from pipelines.promotion import decide_promotion
 from rocnet import RoCNet
 from rocnet.baselines import BASELINES, classical_register
 from rocnet.config import load_config
-from rocnet.evaluation import EvalPair, aggregate, evaluate_pair, recall_by_rotation
+from rocnet.evaluation import (
+    EvalPair,
+    aggregate,
+    evaluate_pair,
+    recall_by_overlap,
+    recall_by_rotation,
+)
 from rocnet.geometry import apply_transform, make_transform
 from rocnet.io import write_points
 from rocnet.model import save_checkpoint
 from rocnet.registry import log_and_register, resolve, use_experiment
-from rocnet.report import rotation_table
+from rocnet.report import binned_table, write_report
 from tests.helpers import TINY, write_scan_set
 
 # Slow: a real local Ray with evaluator actors and MLflow runs.
@@ -158,11 +164,35 @@ def test_recall_is_reported_by_the_true_rotation_of_the_pairs():
         rows += evaluate_pair(pair, ["oracle", "icp"])
     assert [round(r["true_rot_deg"]) for r in rows[::2]] == [10, 20, 45, 120, 150]
     table = recall_by_rotation(rows)["clean"]
-    assert table["oracle"] == {"[0, 30)": (1.0, 2), "[30, 60)": (1.0, 1), "[90, 180)": (1.0, 2)}
-    assert table["icp"]["[0, 30)"] == (1.0, 2) and table["icp"]["[90, 180)"] == (0.0, 2)
-    md = rotation_table(table)
-    assert "| method | [0, 30) deg | [30, 60) deg | [90, 180) deg |" in md
+    assert table["oracle"] == {"[0, 30)": (1.0, 2), "[30, 60)": (1.0, 1), "[90, 180]": (1.0, 2)}
+    assert table["icp"]["[0, 30)"] == (1.0, 2) and table["icp"]["[90, 180]"] == (0.0, 2)
+    md = binned_table(table, " deg")
+    assert "| method | [0, 30) deg | [30, 60) deg | [90, 180] deg |" in md
     assert "| icp | 1.00 (2) |" in md
+
+
+def test_recall_is_reported_by_the_overlap_of_the_pairs(tmp_path):
+    """Two views of one shape, each cut by a plane (x > -c and x < c): the evaluator records
+    what they share under the true pose, and the report bins the recall by it."""
+    points = make_shape(3, 0, 2048).points
+    pose = make_transform(Rotation.from_rotvec([0.0, 0.3, 0.0]).as_matrix(), np.zeros(3))
+    rows = []
+    for i, c in enumerate((0.05, 0.3, 1.0)):
+        src, tgt = points[points[:, 0] > -c], points[points[:, 0] < c]
+        pair = EvalPair(f"p{i}", "cut", src, apply_transform(tgt, pose), pose, np.zeros((0, 2)))
+        rows += evaluate_pair(pair, ["icp"])
+    shared = [r["overlap"] for r in rows]
+    assert shared[0] < 0.2 < shared[1] < 0.8 and shared[2] == 1.0  # c = 1: the whole shape
+    # each cloud's share within |x| < c: the measure is the overlap of the cut, not its size
+    inside = [np.mean(np.abs(points[points[:, 0] > -c, 0]) < c) for c in (0.05, 0.3)]
+    assert shared[:2] == pytest.approx(inside, abs=0.05)
+    table = recall_by_overlap(rows)["cut"]["icp"]
+    assert [n for _, n in table.values()] == [1, 1, 1] and list(table)[-1] == "[0.8, 1]"
+    write_report(tmp_path, rows, aggregate(rows), [], [])
+    report = (tmp_path / "report.md").read_text()
+    assert "## Recall (5deg, 0.05r) by overlap" in report
+    with open(tmp_path / "pairs.csv") as f:
+        assert [float(r["overlap"]) for r in csv.DictReader(f)] == pytest.approx(shared)
 
 
 def test_two_ray_workers_evaluate_a_registered_model(registry):
