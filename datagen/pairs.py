@@ -64,6 +64,9 @@ REAL_PROTOCOLS = ("real", "real_low_overlap")
 ALL_PROTOCOLS = (*PROTOCOLS, *REAL_PROTOCOLS)
 
 
+SCAN_DENSITIES = ("scanner", "even")  # ProtocolParams.scan_density
+
+
 @dataclass(frozen=True)
 class ProtocolParams:
     num_points: int = 1024  # paper: 1,024 points per cloud
@@ -81,6 +84,10 @@ class ProtocolParams:
     camera_distance: tuple[float, ...] = (1.8, 3.5)  # in object radii, drawn per camera
     scan_noise: float = 0.005  # sigma of the range noise along the view ray (radius units)
     grazing_deg: float = 80.0  # surface seen more obliquely than this is not returned
+    # How a view's returns are spread over what its camera sees: "scanner", dense near the camera
+    # and facing it (cos(incidence) / depth^2); "even", uniform over the visible surface (what
+    # register()'s voxel grid makes of a dense real scan before its 1,024-point subset).
+    scan_density: str = "scanner"
     outlier_ratio: float = 0.02  # share of a view replaced by points uniform in its bounds
     min_overlap: float = 0.3  # camera pairs seeing less in common are drawn again (10 tries)
     # After the pose, the target turned about its centroid by up to turn_deg degrees about a
@@ -95,6 +102,11 @@ class ProtocolParams:
             raise ValueError(f"params.keep_ratio must be in (0, 1], got {self.keep_ratio}")
         if self.num_points < 1 or self.partial_points < 1:
             raise ValueError("params.num_points and params.partial_points must be >= 1")
+        if self.scan_density not in SCAN_DENSITIES:
+            raise ValueError(
+                f"params.scan_density: unknown {self.scan_density!r}; "
+                f"known: {', '.join(SCAN_DENSITIES)}"
+            )
 
 
 PARTIAL_PROTOCOLS = ("partial", "partial_noise", "independent")
@@ -310,14 +322,16 @@ def scan_view(
     p: ProtocolParams,
 ) -> np.ndarray:
     """``count`` returns of a range scanner at ``camera`` among the ``seen`` points: drawn with a
-    density that falls with the squared depth and with the cosine of the incidence angle (none
-    beyond ``grazing_deg``), moved by noise along the view ray, a share replaced by outliers."""
+    density that falls with the squared depth and with the cosine of the incidence angle
+    (``scan_density`` "scanner"; "even": uniform), none beyond ``grazing_deg``, moved by noise
+    along the view ray, a share replaced by outliers."""
     pts = points[seen]
     ray = pts - camera
     depth = np.linalg.norm(ray, axis=1)
     ray /= depth[:, None]
     cos = np.abs(np.einsum("ij,ij->i", ray, normals[seen]))
-    weight = np.where(cos > np.cos(np.deg2rad(p.grazing_deg)), cos / depth**2, 0.0)
+    density = cos / depth**2 if p.scan_density == "scanner" else np.ones(len(pts))
+    weight = np.where(cos > np.cos(np.deg2rad(p.grazing_deg)), density, 0.0)
     if np.count_nonzero(weight) < count:
         raise ValueError(f"a view sees {np.count_nonzero(weight)} points, {count} needed")
     pick = rng.choice(len(pts), size=count, replace=False, p=weight / weight.sum())

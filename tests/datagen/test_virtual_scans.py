@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from datagen.pairs import ProtocolParams, make_pair, virtual_scan_pair
+from datagen.pairs import ProtocolParams, make_pair, scan_view, virtual_scan_pair
 from datagen.shapes import make_shape
 from rocnet.geometry import apply_transform
 
@@ -115,3 +115,29 @@ def test_the_cut_share_must_be_a_share():
 def test_a_sample_too_sparse_for_two_views_is_refused():
     with pytest.raises(ValueError, match="virtual_scan needs"):
         make_pair(unit_sphere(1000), "virtual_scan", np.random.default_rng(0))
+
+
+def test_even_density_spreads_returns_over_the_visible_surface_as_a_voxel_grid_would():
+    """A scanner returns most points where the surface faces it; ``scan_density: even`` spreads
+    them over what it sees by area (a dense real scan after register()'s voxel grid). On a unit
+    sphere the share of returns seen at more than 60 degrees of incidence is then the share of
+    the visible cap's area there, and the scanner's is far below it."""
+    points = unit_sphere(32768, seed=5)
+    camera = np.array([0.0, 0.0, 2.5])
+    ray = (points - camera) / np.linalg.norm(points - camera, axis=1, keepdims=True)
+    incidence = np.degrees(np.arccos(np.abs(np.einsum("ij,ij->i", ray, points))))
+    cap = (incidence < 80.0) & (points[:, 2] > 0)  # the visible surface, within grazing_deg
+    area_share = np.mean(incidence[cap] > 60)
+    oblique = {}
+    for density in ("scanner", "even"):
+        p = ProtocolParams(num_points=2048, scan_noise=0.0, outlier_ratio=0.0, scan_density=density)
+        view = scan_view(
+            points, points, np.flatnonzero(cap), camera, 2048, np.random.default_rng(6), p
+        )
+        ray = (view - camera) / np.linalg.norm(view - camera, axis=1, keepdims=True)
+        seen_at = np.degrees(np.arccos(np.abs(np.einsum("ij,ij->i", ray, view))))
+        oblique[density] = np.mean(seen_at > 60)
+    assert oblique["even"] == pytest.approx(area_share, abs=0.03)
+    assert oblique["scanner"] < 0.7 * oblique["even"]
+    with pytest.raises(ValueError, match="scan_density"):
+        ProtocolParams(scan_density="lidar")
