@@ -208,7 +208,9 @@ def evaluate_pair(
     pose, baseline, models = pose or PoseConfig(), baseline or BaselineParams(), models or {}
     rows = []
     maps = SelfMaps(pair.shape) if pair.shape is not None else None  # once for all methods
-    overlap = scan_overlap(apply_transform(pair.src, pair.pose), pair.tgt)  # and once this
+    overlap = None  # what the clouds share under the true pose, once per pair too
+    if min(len(pair.src), len(pair.tgt)) >= 2:  # (a degenerate pair fails below, with its reason)
+        overlap = scan_overlap(apply_transform(pair.src, pair.pose), pair.tgt)
     for method in check_methods(methods):
         t0 = time.perf_counter()
         try:
