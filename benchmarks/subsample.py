@@ -9,9 +9,9 @@ in the training clouds), on dense virtual scans, the same pairs and network for 
 
 The trailing words are ``rocnet evaluate``'s EvalConfig overrides (the pairs it would make);
 ``params.num_points`` is the returns per view, far more than the network's 1,024. Each pair is
-registered twice with the network alone (``fallback=none``): the voxel grid then a random subset
-(``even_subsample`` as ``register()`` calls it), and a random subset only. Prints, per protocol
-and way: pairs within (5 deg, 0.05 r), the K_c inlier ratio and the median rotation error.
+registered twice by ``register()`` with the network alone (``fallback=none``): as it is, the
+voxel grid then a random subset, and with ``voxel_ratio=0``, a random subset only. Prints, per
+protocol and way: pairs within (5 deg, 0.05 r), the K_c inlier ratio and the median rotation error.
 ``--part K --parts P`` takes every P-th pair from the K-th (two processes on two cores, each
 with its ``--csv``); ``--merge CSV ...`` then prints the table of all of them.
 """
@@ -33,31 +33,24 @@ from pipelines.eval_pairs import generated_pairs  # noqa: E402
 from pipelines.evaluate import EvalConfig  # noqa: E402
 from rocnet.config import PoseConfig, load_config  # noqa: E402
 from rocnet.evaluation import inlier_ratio  # noqa: E402
-from rocnet.geometry import compose, object_radius  # noqa: E402
+from rocnet.geometry import object_radius  # noqa: E402
 from rocnet.metrics import pair_errors  # noqa: E402
 from rocnet.model import RoCNet  # noqa: E402
-from rocnet.registration import even_subsample, passes, prepare  # noqa: E402
+from rocnet.registration import register  # noqa: E402
 
 WAYS = {"voxel grid, then random (register)": True, "random only": False}
 
 
 def measure(model: RoCNet, pair, pose: PoseConfig, voxel_grid: bool) -> dict:
-    """The network alone on the pair after one way of subsampling -> right, K_c inliers, error."""
-    rng = np.random.default_rng(pose.seed)
-    radius = object_radius(pair.src)
-    voxel = pose.voxel_ratio * radius if voxel_grid else 0.0
-    idx_s = even_subsample(pair.src, voxel, pose.num_points, rng)
-    idx_t = even_subsample(pair.tgt, voxel, pose.num_points, rng)
-    prep = prepare(pair.src[idx_s], pair.tgt[idx_t], model.config, pose.normalize)
-    best, _, _ = passes(model, prep, pose, {"network": 0.0, "pose": 0.0})
-    transform = np.eye(4)
-    if best.estimate.success:
-        transform = compose(np.linalg.inv(prep.to_tgt), best.transform, prep.to_src)
+    """``register()`` with the network alone on the pair, its voxel grid on or off
+    (``voxel_ratio`` 0: a random subset only) -> right, K_c inliers, rotation error."""
+    voxel_ratio = pose.voxel_ratio if voxel_grid else 0.0
+    r = register(pair.src, pair.tgt, model, pose, voxel_ratio=voxel_ratio)
+    transform = r.transform if r.pose_found else np.eye(4)
     rot, trans = pair_errors(transform[None], pair.pose[None])
-    matches = np.stack([idx_s[best.rows], idx_t[best.cols]], 1)
     return {
-        "right": bool(rot[0] < 5 and trans[0] < 0.05 * radius),
-        "kc_inlier_ratio": inlier_ratio(pair, matches),
+        "right": bool(rot[0] < 5 and trans[0] < 0.05 * object_radius(pair.src)),
+        "kc_inlier_ratio": inlier_ratio(pair, np.stack([r.src_indices, r.tgt_indices], 1)),
         "rot_err": float(rot[0]),
     }
 
