@@ -13,6 +13,10 @@
   with the fine relief of real surfaces, which the other families lack: folds (sharp ridges and
   creases, 10 to 20 cycles around) and ripples at 24 and 48 cycles (each fold and ripple 0.008
   to 0.03 radii high), on a finer icosphere.
+- ``composite``: shapes made of parts, as animals and statues are (a body, a head, limbs, ears):
+  an organic body with 2 to 5 smaller organic blobs (a quarter to a half of its size) sunk
+  into its surface, the union's surface only. Unlike the other organic families they are not
+  star-shaped: parts hide one another from a camera, and they meet in concave creases.
 
 A shape is deterministic from (family, category, seed), sampled on its surface by area and
 scaled into the unit sphere as ModelNet40 objects are.
@@ -32,7 +36,13 @@ from rocnet.geometry import sample_surface
 PRIMITIVES = ("box", "cylinder", "cone", "torus", "sphere", "arrow", "tetrahedron", "octahedron")
 NUM_CATEGORIES = 24  # per family
 # family -> its shapes' name prefix
-FAMILIES = {"primitives": "gen", "organic": "org", "sculpted": "scu", "detailed": "det"}
+FAMILIES = {
+    "primitives": "gen",
+    "organic": "org",
+    "sculpted": "scu",
+    "detailed": "det",
+    "composite": "cmp",
+}
 
 
 @dataclass(frozen=True)
@@ -98,6 +108,8 @@ def make_shape(
         return _sculpted_shape(category, seed, num_points)
     if family == "detailed":
         return _detailed_shape(category, seed, num_points)
+    if family == "composite":
+        return _composite_shape(category, seed, num_points)
     rng = np.random.default_rng([category, seed])
     parts = []
     for kind, size, centre, rotvec in category_recipe(category):
@@ -220,6 +232,82 @@ def _detailed_shape(category: int, seed: int, num_points: int) -> Shape:
     points = sample_surface(u * r[:, None] * stretch, triangles, num_points, rng)
     return Shape(
         _unit(points), category=category, name=f"{FAMILIES['detailed']}{category:02d}", seed=seed
+    )
+
+
+@dataclass(frozen=True)
+class Blob:
+    """A star-shaped part: the points c + stretch * r(u) u over unit directions u, where r is
+    ``_organic_radius`` of ``recipe`` drawn from ``seed`` (the same r on every call)."""
+
+    centre: np.ndarray  # (3,)
+    stretch: np.ndarray  # (3,)
+    recipe: tuple[np.ndarray, list]
+    seed: tuple[int, ...]
+
+    def radius(self, u: np.ndarray) -> np.ndarray:
+        """r(u) (V,) over unit directions u (V, 3)."""
+        return _organic_radius(u, self.recipe, np.random.default_rng(self.seed))
+
+    def mesh(self) -> tuple[np.ndarray, np.ndarray]:
+        u, triangles = _icosphere()
+        return self.centre + u * self.radius(u)[:, None] * self.stretch, triangles
+
+    def inside(self, points: np.ndarray, margin: float = 0.002) -> np.ndarray:
+        """(P,) bool: whether each point (P, 3) lies inside the blob by more than ``margin`` of
+        its radius there."""
+        q = (points - self.centre) / self.stretch
+        length = np.linalg.norm(q, axis=1)
+        u = q / np.maximum(length, 1e-12)[:, None]
+        return length < (1 - margin) * self.radius(u)
+
+
+def composite_blobs(category: int, seed: int) -> list[Blob]:
+    """The body (first) and parts of ``composite``'s ``category``, instance ``seed``. The
+    category fixes the body's recipe and, per part, a direction, a size (0.25 to 0.55 of the
+    body's), how deep it is sunk (its centre 0.3 to 0.7 of its own radius out from the body's
+    surface) and its own recipe; the instance jitters each and draws each blob's bumps."""
+    rng = np.random.default_rng(40_013 + category)
+    layout = [
+        (_jittered(np.zeros(3), 1.0, rng), rng.uniform(0.25, 0.55), rng.uniform(0.3, 0.7))
+        for _ in range(int(rng.integers(2, 6)))
+    ]
+    jitter = np.random.default_rng([category, seed, 4])
+    body_recipe = organic_recipe(category, base=40_011)
+    body = Blob(
+        np.zeros(3),
+        body_recipe[0] * jitter.uniform(0.85, 1.15, size=3),
+        body_recipe,
+        (category, seed, 5, 0),
+    )
+    blobs = [body]
+    for j, (d, size, out) in enumerate(layout):
+        d = _jittered(d, 0.15, jitter)
+        recipe = organic_recipe(j, base=40_111 + 10 * category)
+        stretch = size * jitter.uniform(0.85, 1.15) * recipe[0]
+        foot = body.stretch * body.radius(d[None])[0] * d  # the body's surface along d
+        centre = foot + out * jitter.uniform(0.85, 1.15) * np.linalg.norm(stretch) / np.sqrt(3) * d
+        blobs.append(Blob(centre, stretch, recipe, (category, seed, 5, j + 1)))
+    return blobs
+
+
+def composite_surface(blobs: list[Blob], n: int, rng: np.random.Generator) -> np.ndarray:
+    """n points (n, 3) uniformly by area on the surface of the union of ``blobs``: each blob's
+    surface sampled by area, less what lies inside another blob, then n of what is left."""
+    points = sample_surface(*_merged([b.mesh() for b in blobs]), 3 * n, rng)
+    kept = np.ones(len(points), bool)
+    for b in blobs:  # a blob's own surface is not inside it (by the margin)
+        kept &= ~b.inside(points)
+    points = points[kept]
+    return points[rng.choice(len(points), n, replace=len(points) < n)]
+
+
+def _composite_shape(category: int, seed: int, num_points: int) -> Shape:
+    """The union of ``composite_blobs`` (``composite_surface``)."""
+    rng = np.random.default_rng([category, seed, 6])
+    points = composite_surface(composite_blobs(category, seed), num_points, rng)
+    return Shape(
+        _unit(points), category=category, name=f"{FAMILIES['composite']}{category:02d}", seed=seed
     )
 
 

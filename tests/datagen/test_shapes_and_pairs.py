@@ -5,7 +5,13 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from datagen.pairs import PROTOCOLS, ProtocolParams, make_pair
-from datagen.shapes import FAMILIES, NUM_CATEGORIES, make_shape
+from datagen.shapes import (
+    FAMILIES,
+    NUM_CATEGORIES,
+    composite_blobs,
+    composite_surface,
+    make_shape,
+)
 from rocnet.geometry import apply_transform, rotation_angle_deg
 
 
@@ -18,7 +24,13 @@ def test_shapes_are_deterministic_and_inside_the_unit_sphere(family):
         assert r.max() == pytest.approx(1.0) and np.abs(a.points.mean(0)).max() < 1e-9
     one, two = make_shape(0, 1, family=family), make_shape(0, 2, family=family)
     assert not np.allclose(one.points, two.points)
-    names = {"primitives": "gen00", "organic": "org00", "sculpted": "scu00", "detailed": "det00"}
+    names = {
+        "primitives": "gen00",
+        "organic": "org00",
+        "sculpted": "scu00",
+        "detailed": "det00",
+        "composite": "cmp00",
+    }
     assert one.name == names[family]
     if family != "primitives":  # the same category and seed in another family: another shape
         assert not np.allclose(one.points, make_shape(0, 1).points)
@@ -45,11 +57,11 @@ def fit_under_turns(points: np.ndarray, radius: float = 0.03) -> float:
     return max(np.mean(tree.query(a @ q.as_matrix().T)[0] < radius) for q in turns) / unturned
 
 
-@pytest.mark.parametrize("family", ["organic", "sculpted", "detailed"])
+@pytest.mark.parametrize("family", ["organic", "sculpted", "detailed", "composite"])
 def test_organic_shapes_have_no_symmetry_a_pose_could_hide_behind(family):
-    """Every turn of 10 degrees or more about a principal axis loses an organic, sculpted or
-    detailed shape at least a tenth of its fit to itself, so the fit can tell a wrong pose from
-    the right one; a vase turned about its axis loses nothing."""
+    """Every turn of 10 degrees or more about a principal axis loses an organic, sculpted,
+    detailed or composite shape at least a tenth of its fit to itself, so the fit can tell a
+    wrong pose from the right one; a vase turned about its axis loses nothing."""
     fits = [fit_under_turns(make_shape(c, 9, 8192, family).points) for c in range(24)]
     assert max(fits) < 0.9
     g = np.random.default_rng(0).uniform(size=(8192, 2)) * [2 * np.pi, 1]
@@ -92,6 +104,26 @@ def test_detailed_shapes_are_the_organic_ones_with_fine_relief():
         detailed = make_shape(c, 9, 8192, "detailed").points
         assert np.median(cKDTree(organic).query(detailed)[0]) < 0.03, c
         assert surface_variation(detailed) > 1.5 * surface_variation(organic), c
+
+
+def test_composite_shapes_are_the_surface_of_their_parts_union():
+    """A composite shape is a body with 2 to 5 parts that all show (each holds at least 1% of
+    the surface points; 1.5% to 12% measured for the smallest), and only the union's outer surface: no point lies inside another part
+    or the body, and every point lies on one of them (within 0.01 of its radius)."""
+    for c in range(NUM_CATEGORIES):
+        blobs = composite_blobs(c, 9)
+        assert 3 <= len(blobs) <= 6, c
+        points = composite_surface(blobs, 8192, np.random.default_rng(c))
+        on = []
+        for b in blobs:
+            q = (points - b.centre) / b.stretch
+            length = np.linalg.norm(q, axis=1)
+            r = b.radius(q / length[:, None])
+            assert not np.any(length < 0.99 * r), c  # inside the blob
+            on.append(np.abs(length - r) < 0.01 * r)
+        on = np.array(on)
+        assert on.any(0).all(), c
+        assert on.mean(1).min() > 0.01, c
 
 
 def correspondence_error(pair):
