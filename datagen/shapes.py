@@ -1,4 +1,4 @@
-"""The embedded default dataset: shapes generated from a recipe per category, in two families.
+"""The embedded default dataset: shapes generated from a recipe per category, in five families.
 
 - ``primitives`` (the default): CAD-like shapes. A category is a fixed recipe of 2 to 5 Open3D
   primitives (box, cylinder, cone, torus, sphere, arrow, platonic solids) with base sizes and

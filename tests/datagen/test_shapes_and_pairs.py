@@ -108,8 +108,9 @@ def test_detailed_shapes_are_the_organic_ones_with_fine_relief():
 
 def test_composite_shapes_are_the_surface_of_their_parts_union():
     """A composite shape is a body with 2 to 5 parts that all show (each holds at least 1% of
-    the surface points; 1.5% to 12% measured for the smallest), and only the union's outer surface: no point lies inside another part
-    or the body, and every point lies on one of them (within 0.01 of its radius)."""
+    the surface points; 1.5% to 12% measured for the smallest), and only the union's outer
+    surface: no point lies inside another part or the body, and every point lies on one of them
+    (within 0.01 of its radius)."""
     for c in range(NUM_CATEGORIES):
         blobs = composite_blobs(c, 9)
         assert 3 <= len(blobs) <= 6, c
