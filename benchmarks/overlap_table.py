@@ -25,12 +25,11 @@ def merged_rows(folder: Path) -> list[dict]:
     path = folder / "pairs.csv"
     if not path.is_file():
         raise SystemExit(f"{path}: no pairs.csv (a `rocnet evaluate` report folder?)")
-    rows = []
-    for r in csv.DictReader(path.open()):
-        if not r.get("overlap"):
-            raise SystemExit(f"{path}: no overlap column (made before session 30?)")
-        rows.append(r | {"protocol": "all", "overlap": float(r["overlap"])})
-    return rows
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    if any(not r.get("overlap") for r in rows):
+        raise SystemExit(f"{path}: no overlap column (made before session 30?)")
+    return [r | {"protocol": "all", "overlap": float(r["overlap"])} for r in rows]
 
 
 def main() -> None:
