@@ -21,7 +21,6 @@ import argparse
 import dataclasses
 import json
 import os
-import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
@@ -35,7 +34,7 @@ from pipelines.datagen import DatagenConfig
 from pipelines.datagen import run as run_datagen
 from pipelines.evaluate import EvalConfig, evaluate, summary_table
 from pipelines.ray_cluster import ray_session
-from pipelines.train import TrainConfig, torchrun_command
+from pipelines.train import TrainConfig, run_torchrun, torchrun_command
 from rocnet.config import config_hash, config_to_dict, load_config
 from rocnet.io import atomic_write
 
@@ -167,7 +166,7 @@ def stage_train(cfg: DemoConfig, layout: Layout, stages: dict) -> int:
     config_file.write_text(yaml.safe_dump(config_to_dict(t), sort_keys=False))
     cmd = torchrun_command(cfg.nproc, config_file, resume=True)
     env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1")}
-    if subprocess.call(cmd, env=env) != 0:
+    if run_torchrun(cmd, env=env) != 0:
         raise RuntimeError("training failed; rerun the same command to resume it")
     payload = torch.load(ckpt, weights_only=True, map_location="cpu")
     version = _registered_version(t.model_name, payload["mlflow_run_id"], t.tracking_uri)

@@ -18,6 +18,7 @@ import argparse
 import itertools
 import json
 import math
+import signal
 import subprocess
 import sys
 import time
@@ -280,6 +281,30 @@ def torchrun_command(
     return cmd + list(overrides)
 
 
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)
+
+
+def run_torchrun(cmd: list[str], env: dict[str, str] | None = None) -> int:
+    """Runs ``cmd`` (``torchrun_command``) and returns its exit code. A stop sent to this process
+    alone (``kill``, a scheduler's or Kubernetes' SIGTERM to the launcher) is passed on, so that
+    torchrun stops its workers rather than leaving them training without a parent; they resume
+    from the last checkpoint with ``--resume``."""
+    child = subprocess.Popen(cmd, env=env)
+
+    def forward(signum: int, _frame) -> None:
+        child.send_signal(signum)
+
+    try:
+        previous = {s: signal.signal(s, forward) for s in STOP_SIGNALS}
+    except ValueError:  # not the main thread: signals cannot be caught here
+        previous = {}
+    try:
+        return child.wait()
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.description = (
         "Launches pipelines/train.py with torchrun (--standalone). Trailing key=value words "
@@ -318,7 +343,7 @@ def main(args: argparse.Namespace) -> int:
     cmd = torchrun_command(
         args.nproc, args.config, args.resume, args.max_restarts, tuple(args.override)
     )
-    return subprocess.call(cmd)
+    return run_torchrun(cmd)
 
 
 def worker_main(argv: list[str] | None = None) -> int:

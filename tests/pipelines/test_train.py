@@ -3,6 +3,7 @@
 
 import json
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -448,6 +449,52 @@ def test_a_killed_rank_is_restarted_and_resumes_the_same_run_with_the_same_losse
     np.testing.assert_allclose(
         [got[s] for s in range(6, 12)], [ref[s] for s in range(6, 12)], rtol=1e-4
     )
+
+
+def processes_naming(word: str) -> list[int]:
+    """The pids whose command line holds ``word``."""
+    pids = []
+    for proc in Path("/proc").iterdir():
+        try:
+            if proc.name.isdigit() and word.encode() in (proc / "cmdline").read_bytes():
+                pids.append(int(proc.name))
+        except OSError:  # gone meanwhile
+            pass
+    return pids
+
+
+def test_stopping_the_launcher_stops_torchrun_and_its_workers(data):
+    """SIGTERM to `rocnet train` alone, as `kill`, Slurm or Kubernetes stop a launcher, reaches
+    torchrun and both ranks: none goes on training without a parent, and the checkpoint
+    already written still loads."""
+    path = write_config(data, "stopped", steps=100_000, checkpoint_every=2, val_every=0)
+    ckpt = data / "stopped" / "checkpoints" / "last.pt"
+    env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true"}
+    env.pop("MLFLOW_TRACKING_URI", None)
+    with open(data / "stopped.log", "w") as log:
+        launcher = subprocess.Popen(
+            [sys.executable, "-m", "pipelines.cli", "train", "--config", str(path), "--nproc", "2"],
+            stdout=log,
+            stderr=log,
+            env=env,
+            cwd=data,
+        )
+    try:
+        deadline = time.monotonic() + 180
+        while not ckpt.exists() and launcher.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.5)
+        assert ckpt.exists(), (data / "stopped.log").read_text()[-3000:]
+        assert len(processes_naming(str(path))) >= 4  # launcher, torchrun, two ranks
+        launcher.send_signal(signal.SIGTERM)
+        assert launcher.wait(timeout=60) != 0
+        deadline = time.monotonic() + 60
+        while processes_naming(str(path)) and time.monotonic() < deadline:
+            time.sleep(0.5)
+        assert processes_naming(str(path)) == []
+    finally:
+        for pid in processes_naming(str(path)):
+            os.kill(pid, signal.SIGKILL)
+    assert torch.load(ckpt, weights_only=True, map_location="cpu")["step"] >= 2
 
 
 def test_a_group_that_cannot_form_fails_within_its_timeout(data, tmp_path):
