@@ -79,28 +79,17 @@ def write_config(root: Path, name: str, **overrides) -> Path:
     return path
 
 
-def train(root: Path, name: str, *extra: str, nproc: int = 2, timeout: int = 240, env=None):
-    path = write_config(root, name)
+def launch_args(path: Path, *extra: str, nproc: int = 2, env=None) -> tuple[list[str], dict]:
+    """The `rocnet train` command line for config ``path``, and its environment."""
     env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true", **(env or {})}
     env.pop("MLFLOW_TRACKING_URI", None)
-    return subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pipelines.cli",
-            "train",
-            "--config",
-            str(path),
-            "--nproc",
-            str(nproc),
-            *extra,
-        ],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        env=env,
-        cwd=root,
-    )
+    cmd = [sys.executable, "-m", "pipelines.cli", "train", "--config", str(path)]
+    return [*cmd, "--nproc", str(nproc), *extra], env
+
+
+def train(root: Path, name: str, *extra: str, nproc: int = 2, timeout: int = 240, env=None):
+    cmd, env = launch_args(write_config(root, name), *extra, nproc=nproc, env=env)
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env, cwd=root)
 
 
 def client(root: Path) -> mlflow.MlflowClient:
@@ -469,16 +458,9 @@ def test_stopping_the_launcher_stops_torchrun_and_its_workers(data):
     already written still loads."""
     path = write_config(data, "stopped", steps=100_000, checkpoint_every=2, val_every=0)
     ckpt = data / "stopped" / "checkpoints" / "last.pt"
-    env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true"}
-    env.pop("MLFLOW_TRACKING_URI", None)
+    cmd, env = launch_args(path)
     with open(data / "stopped.log", "w") as log:
-        launcher = subprocess.Popen(
-            [sys.executable, "-m", "pipelines.cli", "train", "--config", str(path), "--nproc", "2"],
-            stdout=log,
-            stderr=log,
-            env=env,
-            cwd=data,
-        )
+        launcher = subprocess.Popen(cmd, stdout=log, stderr=log, env=env, cwd=data)
     try:
         deadline = time.monotonic() + 180
         while not ckpt.exists() and launcher.poll() is None and time.monotonic() < deadline:
