@@ -69,15 +69,15 @@ def test_the_refit_on_candidates_makes_the_poses_of_rocnet_and_fpfh_more_accurat
 
 
 def test_further_network_passes_lose_no_low_overlap_pair_and_refine_the_pose():
-    """Held-back low-overlap pairs with independent samples (seed 5): the default network
-    passes (each after the first on src moved by the pose so far) against the paper's one. A
-    pass is kept only when its RANSAC has at least as many inliers, so no pair ends with fewer;
-    no pair is lost within (5 deg, 0.05), and the median rotation error falls. On these 20
-    pairs, one pass -> three: v22 0.85 -> 0.85 within (5 deg, 0.05), median 2.09 -> 1.55
-    degrees, within 1 degree 0.20 -> 0.45; v21 0.85 -> 0.85, 1.75 -> 1.28, 0.30 -> 0.35; v20
-    0.90 -> 0.95, 1.75 -> 1.40; v15 with the default refit 0.85 -> 0.90, 1.6 -> 1.4; with the
-    Kabsch refit of sessions 14 to 19, v15 0.55 -> 0.70, 3.7 -> 3.7, v11 0.50 -> 0.75, 4.8 ->
-    3.7."""
+    """Held-back low-overlap pairs with independent samples (seed 5): the default network passes
+    (each after the first on src moved by the pose so far) against the paper's one. A pass is
+    kept only when its RANSAC has at least as many inliers, so no pair ends with fewer; no pair
+    is lost within (5 deg, 0.05), and the median rotation error falls. On these 20 pairs, one
+    pass -> three: v24 1.00 -> 1.00 within (5 deg, 0.05), median 1.43 -> 1.42 degrees, within 1
+    degree 0.35 -> 0.45; v22 0.85 -> 0.85, 2.09 -> 1.55, 0.20 -> 0.45; v21 0.85 -> 0.85, 1.75 ->
+    1.28, 0.30 -> 0.35; v20 0.90 -> 0.95, 1.75 -> 1.40; v15 with the default refit 0.85 -> 0.90,
+    1.6 -> 1.4; with the Kabsch refit of sessions 14 to 19, v15 0.55 -> 0.70, 3.7 -> 3.7, v11
+    0.50 -> 0.75, 4.8 -> 3.7."""
     shapes, _ = load_generated(20, seed=5)
     rng = np.random.default_rng(4)
     pairs = [make_pair(shape.points, "low_overlap_independent", rng) for shape in shapes]
