@@ -27,7 +27,7 @@ from common import print_table  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
 from rocnet.data import reader, shard_urls  # noqa: E402
-from rocnet.evaluation import RELATIVE_RECALLS, ROTATION_BINS, within  # noqa: E402
+from rocnet.evaluation import RELATIVE_RECALLS, ROTATION_BINS, bin_index, within  # noqa: E402
 from rocnet.geometry import apply_transform  # noqa: E402
 
 
@@ -42,10 +42,6 @@ def overlaps(shards: list[str], radius: float) -> dict[tuple[str, int], float]:
         meta = batch["meta"][0]
         out[(meta["shape"], int(meta["seed"]))] = 0.5 * (near_src.mean() + near_tgt.mean())
     return out
-
-
-def bin_of(value: float, edges) -> int:
-    return min(max(int(np.searchsorted(edges, value, side="right")) - 1, 0), len(edges) - 2)
 
 
 def cell(rows: list[dict]) -> str:
@@ -78,9 +74,9 @@ def main() -> None:
                     f"by_overlap: pair {r['pair']} of {args.eval_dir} is not in SHARDS"
                 )
             overlap, key = share[shape, int(seed)], (r["protocol"], r["method"])
-            by_bin[(*key, bin_of(overlap, args.bins))].append(r)
-            turn = bin_of(float(r["true_rot_deg"]), ROTATION_BINS)
-            by_both[(*key, bin_of(overlap, args.coarse), turn)].append(r)
+            by_bin[(*key, bin_index(overlap, args.bins))].append(r)
+            turn = bin_index(float(r["true_rot_deg"]), ROTATION_BINS)
+            by_both[(*key, bin_index(overlap, args.coarse), turn)].append(r)
     for protocol in sorted({k[0] for k in by_bin}):
         methods = sorted({k[1] for k in by_bin if k[0] == protocol})
         print(f"**{protocol}**, pairs within (5 deg, 0.05 r), by overlap\n")

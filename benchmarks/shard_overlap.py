@@ -18,8 +18,7 @@ from collections import defaultdict
 import numpy as np
 
 from pipelines.eval_pairs import shard_pairs
-from rocnet.evaluation import OVERLAP_BINS
-from rocnet.geometry import apply_transform, scan_overlap
+from rocnet.evaluation import OVERLAP_BINS, bin_index, bin_label, true_overlap
 
 
 def overlaps(spec: str, protocols: set[str] | None) -> dict[str, list[float]]:
@@ -28,7 +27,7 @@ def overlaps(spec: str, protocols: set[str] | None) -> dict[str, list[float]]:
     out: dict[str, list[float]] = defaultdict(list)
     for pair in pairs:
         if protocols is None or pair.protocol in protocols:
-            out[pair.protocol].append(scan_overlap(apply_transform(pair.src, pair.pose), pair.tgt))
+            out[pair.protocol].append(true_overlap(pair))
     return dict(out)
 
 
@@ -38,13 +37,12 @@ def main() -> None:
     ap.add_argument("--protocols", nargs="*", help="only these protocols (default: all)")
     args = ap.parse_args()
     edges = OVERLAP_BINS
-    labels = [f"[{lo:g}, {hi:g})" for lo, hi in zip(edges[:-2], edges[1:-1], strict=True)]
-    labels.append(f"[{edges[-2]:g}, {edges[-1]:g}]")
+    labels = [bin_label(edges, b) for b in range(len(edges) - 1)]
     print("| shards | protocol | " + " | ".join(labels) + " |")
     print("|---|---|" + "---:|" * len(labels))
     for spec in args.shards:
         for protocol, values in sorted(overlaps(spec, set(args.protocols or []) or None).items()):
-            bins = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, len(labels) - 1)
+            bins = [bin_index(v, edges) for v in values]
             counts = np.bincount(bins, minlength=len(labels))
             cells = [f"{c / len(values):.2f} ({c})" for c in counts]
             print(f"| {spec} | {protocol} | " + " | ".join(cells) + " |")

@@ -115,6 +115,25 @@ OVERLAP_BINS = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
 Binned = dict[str, dict[str, dict[str, tuple[float, int]]]]
 
 
+def bin_index(value: float, edges) -> int:
+    """The bin of ``value`` on ``edges`` (0 .. len(edges) - 2): values below the first edge fall in
+    the first bin, and the last bin holds its upper edge (and anything above it) too."""
+    return min(max(int(np.searchsorted(edges, value, side="right")) - 1, 0), len(edges) - 2)
+
+
+def bin_label(edges, b: int) -> str:
+    """Bin ``b``'s name, "[lo, hi)", or "[lo, hi]" for the last bin."""
+    return f"[{edges[b]:g}, {edges[b + 1]:g}{']' if b == len(edges) - 2 else ')'}"
+
+
+def true_overlap(pair: EvalPair) -> float | None:
+    """What the two clouds share under the true pose (``geometry.scan_overlap`` of the moved
+    source and the target), or None for a degenerate pair (under 2 points in a cloud)."""
+    if min(len(pair.src), len(pair.tgt)) < 2:
+        return None
+    return scan_overlap(apply_transform(pair.src, pair.pose), pair.tgt)
+
+
 def recall_by(rows: list[dict], key: str, edges: tuple[float, ...]) -> Binned:
     """Rows -> {protocol: {method: {"[lo, hi)": (recall (5 deg, 0.05r), pairs)}}}, the pairs
     binned by ``row[key]`` on ``edges`` (the last bin holds its upper edge too); rows without
@@ -125,12 +144,11 @@ def recall_by(rows: list[dict], key: str, edges: tuple[float, ...]) -> Binned:
     for r in rows:
         if r.get(key) is None:
             continue
-        b = int(np.searchsorted(edges, r[key], side="right")) - 1
-        groups[r["protocol"], r["method"], min(max(b, 0), len(edges) - 2)].append(r)
+        groups[r["protocol"], r["method"], bin_index(r[key], edges)].append(r)
     out: Binned = defaultdict(dict)
     for (protocol, method, b), group in sorted(groups.items(), key=lambda kv: kv[0][2]):
-        label = f"[{edges[b]:g}, {edges[b + 1]:g}{']' if b == len(edges) - 2 else ')'}"
-        out[protocol].setdefault(method, {})[label] = (relative_recalls(group)[recall], len(group))
+        cell = (relative_recalls(group)[recall], len(group))
+        out[protocol].setdefault(method, {})[bin_label(edges, b)] = cell
     return dict(out)
 
 
@@ -208,9 +226,7 @@ def evaluate_pair(
     pose, baseline, models = pose or PoseConfig(), baseline or BaselineParams(), models or {}
     rows = []
     maps = SelfMaps(pair.shape) if pair.shape is not None else None  # once for all methods
-    overlap = None  # what the clouds share under the true pose, once per pair too
-    if min(len(pair.src), len(pair.tgt)) >= 2:  # (a degenerate pair fails below, with its reason)
-        overlap = scan_overlap(apply_transform(pair.src, pair.pose), pair.tgt)
+    overlap = true_overlap(pair)  # once per pair too (a degenerate pair fails below: None)
     for method in check_methods(methods):
         t0 = time.perf_counter()
         try:
