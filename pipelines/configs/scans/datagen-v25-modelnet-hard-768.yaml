@@ -2,7 +2,7 @@
 # subset (127 shapes; the suite scores its test split) seen as v24's hard views, cameras 40 to 130
 # degrees apart, overlap down to 20%, at the suite's 768 points per view. Since v11 every
 # training set was of generated shapes, and v24's misses on the suite's ModelNet40 scans and low
-# overlap are CAD shapes (flat boards, thin frames) the generators seldom make. One change: the
+# overlap are CAD shapes (flat boards, thin frames) the generators seldom make. The change: the
 # shapes; the views, turn, learning rate and steps are v24's.
 source:
   kind: modelnet_resampled

@@ -1,8 +1,9 @@
-# v25 candidate (issue 14, session 34): v24 trained on for 2,400 steps with 3,048 new pairs of the
+# v25 candidate (issue 14, session 34): v24 trained on for 2,400 steps with 3,025 new pairs of the
 # ModelNet40 subset's train split (datagen-v25-modelnet-hard-768.yaml: v24's hard views;
 # datagen-v25-modelnet-lowoverlap-1024.yaml: the low-overlap independent protocol) beside v24's
 # two hard-view sets and v23's composite pairs, at v24's turn, learning rate and schedule. The
-# one change is CAD shapes among the generated ones. Chosen by promote-cut.yaml against v24.
+# change is CAD shapes among the generated ones (v22's composite pairs make way for them).
+# Chosen by promote-cut.yaml against v24.
 train_shards: runs/scans/shards/v25-modelnet-hard-768,runs/scans/shards/v25-modelnet-lowoverlap-1024,runs/scans/shards/v24-primitives-hard-1024,runs/scans/shards/v24-organic-hard-1024,runs/scans/shards/v23-composite-cut-1024
 val_shards: runs/scans/shards/val-organic-scans,runs/scans/shards/val-organic-lowoverlap,runs/scans/shards/val-organic-cut
 init_from: rocnet/weights/rocnet-small.pt
