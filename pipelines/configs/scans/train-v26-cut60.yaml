@@ -1,0 +1,26 @@
+# v26 candidate (issue 14, session 35): v24 trained on for 2,400 steps with 4,800 pairs of
+# harder cuts (datagen-v26-organic-cut60-1024.yaml, datagen-v26-primitives-cut60-1024.yaml:
+# v24's hard views, each cut cloud keeping 60% of its points, not 70%) beside v24's two
+# hard-view sets and v23's composite pairs, at v24's turn, learning rate and schedule. One
+# change from v24's recipe: the cut. Chosen by promote-cut.yaml against v24.
+train_shards: runs/scans/shards/v26-organic-cut60-1024,runs/scans/shards/v26-primitives-cut60-1024,runs/scans/shards/v24-primitives-hard-1024,runs/scans/shards/v24-organic-hard-1024,runs/scans/shards/v23-composite-cut-1024
+val_shards: runs/scans/shards/val-organic-scans,runs/scans/shards/val-organic-lowoverlap,runs/scans/shards/val-organic-cut
+init_from: rocnet/weights/rocnet-small.pt
+turn_deg: 90
+model:
+  dim: 64
+  layers: 3
+  dgcnn_channels: [64, 64, 128]
+  dgcnn_graph: dynamic
+  sinkhorn_iters: 50
+steps: 2400
+lr: 1.0e-4
+warmup_steps: 100
+seed: 26
+val_every: 1200
+val_batches: 64
+checkpoint_every: 200
+precision: fp32
+out_dir: runs/scans/train-v26-cut60
+tracking_uri: sqlite:///runs/scans/mlruns.db
+model_name: rocnet-scans-turn90
