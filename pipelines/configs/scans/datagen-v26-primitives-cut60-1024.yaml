@@ -1,4 +1,4 @@
-# v26 candidate (issue 14, session 35), new training pairs: 300 unseen primitives shapes
+# v26 candidate (issue 14, session 35), new training pairs: 300 unseen primitive-built shapes
 # (seeds 54000..54299, in no other set) in v24's hard views (cameras 40 to 130 degrees apart,
 # overlap down to 20%), but every cut pair cut harder: each cloud keeps 60% of its points where
 # every earlier set kept 70% (the suite's and the promotion's cut protocols keep 70%), and cut

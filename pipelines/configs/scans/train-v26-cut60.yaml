@@ -1,8 +1,10 @@
-# v26 candidate (issue 14, session 35): v24 trained on for 2,400 steps with 4,800 pairs of
-# harder cuts (datagen-v26-organic-cut60-1024.yaml, datagen-v26-primitives-cut60-1024.yaml:
-# v24's hard views, each cut cloud keeping 60% of its points, not 70%) beside v24's two
-# hard-view sets and v23's composite pairs, at v24's turn, learning rate and schedule. One
-# change from v24's recipe: the cut. Chosen by promote-cut.yaml against v24.
+# v26 candidate (issue 14, session 35): v24 trained on for 2,400 steps with 4,761 pairs of
+# harder cuts (4,800 planned, 39 skipped; datagen-v26-organic-cut60-1024.yaml,
+# datagen-v26-primitives-cut60-1024.yaml: v24's hard views, each cut cloud keeping 60% of its
+# points, not 70%, and cut pairs half of each set, not 0.4) beside v24's two hard-view sets and
+# v23's composite pairs, at v24's turn, learning rate and schedule. One change from v24's
+# recipe: the cuts, harder and more of them. Chosen by promote-cut.yaml against v24: not
+# promoted (docs/method.md, "Harder cuts in training").
 train_shards: runs/scans/shards/v26-organic-cut60-1024,runs/scans/shards/v26-primitives-cut60-1024,runs/scans/shards/v24-primitives-hard-1024,runs/scans/shards/v24-organic-hard-1024,runs/scans/shards/v23-composite-cut-1024
 val_shards: runs/scans/shards/val-organic-scans,runs/scans/shards/val-organic-lowoverlap,runs/scans/shards/val-organic-cut
 init_from: rocnet/weights/rocnet-small.pt
