@@ -13,6 +13,7 @@ Prints one Markdown table, "share (pairs)" in each cell.
 from __future__ import annotations
 
 import argparse
+import sys
 from collections import defaultdict
 
 import numpy as np
@@ -22,12 +23,20 @@ from rocnet.evaluation import OVERLAP_BINS, bin_index, bin_label, true_overlap
 
 
 def overlaps(spec: str, protocols: set[str] | None) -> dict[str, list[float]]:
-    """{protocol: [overlap of each pair]} of one shard folder (or list)."""
+    """{protocol: [overlap of each pair]} of one shard folder (or list). Degenerate pairs (a
+    cloud under 2 points, no overlap to measure) are left out and counted on stderr."""
     pairs, _ = shard_pairs(spec, None)
     out: dict[str, list[float]] = defaultdict(list)
+    degenerate = 0
     for pair in pairs:
         if protocols is None or pair.protocol in protocols:
-            out[pair.protocol].append(true_overlap(pair))
+            value = true_overlap(pair)
+            if value is None:
+                degenerate += 1
+            else:
+                out[pair.protocol].append(value)
+    if degenerate:
+        print(f"{spec}: {degenerate} pairs with a cloud under 2 points left out", file=sys.stderr)
     return dict(out)
 
 

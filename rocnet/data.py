@@ -23,6 +23,8 @@ import hashlib
 import io
 import json
 import logging
+import re
+import tarfile
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -292,10 +294,13 @@ def reader(
 
 
 def shard_urls(spec: str) -> tuple[list[str], dict | None]:
-    """A folder -> its shards (and manifest); a text file -> one URL per line; several folders
-    separated by commas -> all their shards, with one manifest summing theirs."""
-    if "," in spec:
-        parts = [shard_urls(s.strip()) for s in spec.split(",") if s.strip()]
+    """A folder -> its shards (and manifest); one shard (a ``.tar`` file, a ``pipe:`` or other
+    URL, brace notation as webdataset's: ``shard-{000000..000009}.tar``) -> those shards; a text
+    file -> one URL per line; several of these separated by commas -> all their shards, with one
+    manifest summing theirs where every part has one."""
+    specs = re.split(r",(?![^{]*\})", spec)  # commas outside braces
+    if len(specs) > 1:
+        parts = [shard_urls(s.strip()) for s in specs if s.strip()]
         urls = [u for part, _ in parts for u in part]
         manifests = [m for _, m in parts]
         if any(m is None for m in manifests):
@@ -314,9 +319,29 @@ def shard_urls(spec: str) -> tuple[list[str], dict | None]:
             raise ValueError(f"shards {spec!r}: the folder holds no shard-*.tar")
         manifest = path / "manifest.json"
         return urls, json.loads(manifest.read_text()) if manifest.is_file() else None
+    if path.is_file() and tarfile.is_tarfile(path):
+        return [spec], None
     if path.is_file():
-        return [ln.strip() for ln in path.read_text().splitlines() if ln.strip()], None
-    raise ValueError(f"shards {spec!r}: no such folder or URL list")
+        try:
+            lines = path.read_text().splitlines()
+        except UnicodeDecodeError:
+            raise ValueError(
+                f"shards {spec!r}: neither a shard (.tar) nor a text list of shard URLs"
+            ) from None
+        return [ln.strip() for ln in lines if ln.strip()], None
+    if "{" in spec or spec.startswith("pipe:") or "://" in spec:
+        from webdataset.shardlists import expand_urls
+
+        urls = expand_urls(spec)
+        missing = [u for u in urls if "://" not in u and not u.startswith("pipe:")]
+        missing = [u for u in missing if not Path(u).is_file()]
+        if missing:
+            raise ValueError(
+                f"shards {spec!r}: {len(missing)} of {len(urls)} shards do not exist, "
+                f"such as {missing[0]}"
+            )
+        return urls, None
+    raise ValueError(f"shards {spec!r}: no such folder, shard or URL list")
 
 
 def take(batches: Iterable[dict], steps: int) -> Iterator[dict]:

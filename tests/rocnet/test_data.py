@@ -135,3 +135,40 @@ def test_real_scan_pairs_carry_no_object():
     real = Pair(pair.src, pair.tgt, pair.transform, pair.corr, "real")
     assert SHAPE_KEY in pair_sample(pair, shape, ModelConfig(), "a", 0)
     assert SHAPE_KEY not in pair_sample(real, shape, ModelConfig(), "b", 0)
+
+
+def test_shards_named_every_way_a_user_writes_them(shard, tmp_path):
+    import shutil
+
+    from rocnet.data import shard_urls
+
+    folder = tmp_path / "set"
+    folder.mkdir()
+    for i in range(2):
+        shutil.copy(shard[0], folder / f"shard-{i:06d}.tar")
+    one = str(folder / "shard-000000.tar")
+    listed = tmp_path / "urls.txt"
+    listed.write_text(f"{one}\n\n{folder / 'shard-000001.tar'}\n")
+    braces = str(folder / "shard-{000000..000001}.tar")
+    assert shard_urls(one) == ([one], None)
+    assert shard_urls(braces)[0] == sorted(str(p) for p in folder.glob("*.tar"))
+    assert shard_urls(f"{one},{braces}")[0][1:] == shard_urls(braces)[0]
+    assert shard_urls(str(listed))[0] == shard_urls(str(folder))[0]
+    assert shard_urls(f"pipe:cat {one}") == ([f"pipe:cat {one}"], None)
+    # Each names the same pairs: a single shard, its braces, and a pipe: URL read alike.
+    ids = [[b["meta"][0]["seed"] for b in read(shard_urls(s)[0])] for s in (one, f"pipe:cat {one}")]
+    assert ids[0] == ids[1] and len(ids[0]) == 6
+
+
+def test_shards_that_are_not_there_or_not_shards_are_named(tmp_path):
+    from rocnet.data import shard_urls
+
+    (tmp_path / "shard-000000.tar").write_bytes(b"")
+    with pytest.raises(ValueError, match=r"1 of 2 shards do not exist, such as .*000001\.tar"):
+        shard_urls(str(tmp_path / "shard-{000000..000001}.tar"))
+    junk = tmp_path / "weights.bin"
+    junk.write_bytes(bytes(range(256)) * 8)
+    with pytest.raises(ValueError, match=r"weights\.bin.*neither a shard"):
+        shard_urls(str(junk))
+    with pytest.raises(ValueError, match=r"nowhere.*no such folder, shard or URL list"):
+        shard_urls(str(tmp_path / "nowhere"))
