@@ -2,8 +2,9 @@
 # (datagen-v27-organic-wide-1024.yaml, datagen-v27-primitives-wide-1024.yaml: cameras 60 to 140
 # degrees apart, overlap down to 15%, whole views 0.6 of each set, cuts at 70%) beside v24's
 # two hard-view sets and v23's composite pairs, at v24's turn, learning rate and schedule. One
-# change from v24's recipe: the whole views, harder and more of them. Chosen by
-# promote-cut.yaml against v24.
+# change from v24's recipe: the whole views, harder and more of them (4,800 pairs, none
+# skipped). Chosen by promote-cut.yaml against v24: not promoted, 1,182 against 1,201 of 1,536
+# (docs/method.md, "Harder whole views in training").
 train_shards: runs/scans/shards/v27-organic-wide-1024,runs/scans/shards/v27-primitives-wide-1024,runs/scans/shards/v24-primitives-hard-1024,runs/scans/shards/v24-organic-hard-1024,runs/scans/shards/v23-composite-cut-1024
 val_shards: runs/scans/shards/val-organic-scans,runs/scans/shards/val-organic-lowoverlap,runs/scans/shards/val-organic-cut
 init_from: rocnet/weights/rocnet-small.pt
