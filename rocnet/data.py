@@ -293,6 +293,11 @@ def reader(
     return pipeline
 
 
+def _remote(url: str) -> bool:
+    """A ``pipe:`` command or a URL with a scheme, which webdataset opens and we cannot stat."""
+    return url.startswith("pipe:") or "://" in url
+
+
 def shard_urls(spec: str) -> tuple[list[str], dict | None]:
     """A folder -> its shards (and manifest); one shard (a ``.tar`` file, a ``pipe:`` or other
     URL, brace notation as webdataset's: ``shard-{000000..000009}.tar``) -> those shards; a text
@@ -319,9 +324,9 @@ def shard_urls(spec: str) -> tuple[list[str], dict | None]:
             raise ValueError(f"shards {spec!r}: the folder holds no shard-*.tar")
         manifest = path / "manifest.json"
         return urls, json.loads(manifest.read_text()) if manifest.is_file() else None
-    if path.is_file() and tarfile.is_tarfile(path):
-        return [spec], None
     if path.is_file():
+        if tarfile.is_tarfile(path):
+            return [spec], None
         try:
             lines = path.read_text().splitlines()
         except UnicodeDecodeError:
@@ -329,12 +334,11 @@ def shard_urls(spec: str) -> tuple[list[str], dict | None]:
                 f"shards {spec!r}: neither a shard (.tar) nor a text list of shard URLs"
             ) from None
         return [ln.strip() for ln in lines if ln.strip()], None
-    if "{" in spec or spec.startswith("pipe:") or "://" in spec:
+    if "{" in spec or _remote(spec):
         from webdataset.shardlists import expand_urls
 
         urls = expand_urls(spec)
-        missing = [u for u in urls if "://" not in u and not u.startswith("pipe:")]
-        missing = [u for u in missing if not Path(u).is_file()]
+        missing = [u for u in urls if not _remote(u) and not Path(u).is_file()]
         if missing:
             raise ValueError(
                 f"shards {spec!r}: {len(missing)} of {len(urls)} shards do not exist, "

@@ -155,7 +155,7 @@ def test_shards_named_every_way_a_user_writes_them(shard, tmp_path):
     assert shard_urls(f"{one},{braces}")[0][1:] == shard_urls(braces)[0]
     assert shard_urls(str(listed))[0] == shard_urls(str(folder))[0]
     assert shard_urls(f"pipe:cat {one}") == ([f"pipe:cat {one}"], None)
-    # Each names the same pairs: a single shard, its braces, and a pipe: URL read alike.
+    # A single shard and its pipe: URL read the same pairs.
     ids = [[b["meta"][0]["seed"] for b in read(shard_urls(s)[0])] for s in (one, f"pipe:cat {one}")]
     assert ids[0] == ids[1] and len(ids[0]) == 6
 
