@@ -88,8 +88,9 @@ def test_no_validation_or_promotion_shape_is_a_training_shape(folder):
         assert not shared, f"{path.name} validates on training shapes {shared}"
 
 
-def test_the_scan_suites_generated_shapes_are_in_no_training_set():
-    suite = (ROOT / "benchmarks" / "scan_suite.sh").read_text()
+@pytest.mark.parametrize("script", ["scan_suite.sh", "dense_views.sh"])
+def test_the_scored_generated_shapes_are_in_no_training_set(script):
+    suite = (ROOT / "benchmarks" / script).read_text()
     drawn = {
         ((re.search(r"source\.family=(\w+)", c) or ["", "primitives"])[1], int(m[1]))
         for c in suite.split("rocnet evaluate")[1:]

@@ -2,7 +2,9 @@
 # every earlier set): 300 unseen organic shapes (seeds 57000..57299, in no other set)
 # in v24's hard views (cameras 40 to 130 degrees apart, pairs sharing down to 20% of the
 # surface), v24's protocol mix. One change from v24's data: more points per training cloud
-# (docs/model-card.md, next idea 2).
+# (docs/model-card.md, next idea 2). A view needs 1,536 visible points of the 16,384-point
+# source: 129 of the 2,400 pairs were skipped, most of them low-overlap cut views (559 cut
+# views made against v24's 727; docs/method.md, "More points per training cloud").
 source:
   kind: generated
   family: organic

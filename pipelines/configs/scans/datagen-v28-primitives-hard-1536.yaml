@@ -2,7 +2,9 @@
 # every earlier set): 300 unseen primitive-built shapes (seeds 58000..58299, in no other set)
 # in v24's hard views (cameras 40 to 130 degrees apart, pairs sharing down to 20% of the
 # surface), v24's protocol mix. One change from v24's data: more points per training cloud
-# (docs/model-card.md, next idea 2).
+# (docs/model-card.md, next idea 2). A view needs 1,536 visible points of the 16,384-point
+# source: 266 of the 2,400 pairs were skipped, most of them low-overlap cut views (459 cut
+# views made against v24's 699; docs/method.md, "More points per training cloud").
 source:
   kind: generated
   family: primitives
