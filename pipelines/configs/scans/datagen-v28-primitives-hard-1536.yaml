@@ -1,10 +1,10 @@
 # v28 candidate (issue 14, session 37), new training pairs at 1,536 points per view (1,024 in
-# every earlier set): 300 unseen primitive-built shapes (seeds 58000..58299, in no other set)
-# in v24's hard views (cameras 40 to 130 degrees apart, pairs sharing down to 20% of the
-# surface), v24's protocol mix. One change from v24's data: more points per training cloud
-# (docs/model-card.md, next idea 2). A view needs 1,536 visible points of the 16,384-point
-# source: 266 of the 2,400 pairs were skipped, most of them low-overlap cut views (459 cut
-# views made against v24's 699; docs/method.md, "More points per training cloud").
+# v24's sets): 300 unseen primitive-built shapes (seeds 58000..58299, in no other set) in v24's
+# hard views (cameras 40 to 130 degrees apart, pairs sharing down to 20% of the surface), v24's
+# protocol mix. One change from v24's data: more points per training cloud (session 36's next idea 2
+# in docs/model-card.md). A view needs 1,536 visible points of the 16,384-point source: 266 of the
+# 2,400 pairs were skipped, most of them low-overlap cut views (459 cut views made against v24's
+# 699; docs/method.md, "More points per training cloud").
 source:
   kind: generated
   family: primitives
