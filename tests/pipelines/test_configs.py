@@ -90,10 +90,10 @@ def test_no_validation_or_promotion_shape_is_a_training_shape(folder):
 
 @pytest.mark.parametrize("script", ["scan_suite.sh", "dense_views.sh"])
 def test_the_scored_generated_shapes_are_in_no_training_set(script):
-    suite = (ROOT / "benchmarks" / script).read_text()
+    text = (ROOT / "benchmarks" / script).read_text()
     drawn = {
         ((re.search(r"source\.family=(\w+)", c) or ["", "primitives"])[1], int(m[1]))
-        for c in suite.split("rocnet evaluate")[1:]
+        for c in text.split("rocnet evaluate")[1:]
         if (m := re.search(r"source\.seed=(\d+)", c))
     }
     assert {f for f, _ in drawn} == {"primitives", "organic"}, "both families, by seed"
