@@ -94,6 +94,12 @@ class PoseConfig:
     # and a Kabsch fit follows their offsets), on the target's alone ("plane"), or Kabsch
     # ("point", sessions 14 to 19). Measured in docs/method.md, "Point-to-plane refits".
     candidate_fit: str = "symmetric"
+    # What RANSAC ranks its hypotheses by, and the passes their poses by: the inliers among the
+    # K_c matches ("matches", the paper's), or the src points with any of their ``candidates``
+    # most likely partners within ``inlier_threshold`` ("candidates": the whole assignment's
+    # support, not only its mutual best; beyond the paper). Measured in docs/method.md,
+    # "Hypotheses ranked by the candidates' support".
+    ransac_score: str = "matches"
     estimator: str = "ransac"  # "ransac", or "svd" on all matches (paper's Table 7 ablation)
     icp: bool = False  # point-to-plane ICP refinement with Open3D (beyond the paper)
     icp_threshold: float = 0.05  # the correspondence distance (unit sphere) ...
@@ -165,6 +171,9 @@ class PoseConfig:
         _check(
             self.candidate_fit in ("point", "plane", "symmetric"),
             "candidate_fit: point, plane or symmetric",
+        )
+        _check(
+            self.ransac_score in ("matches", "candidates"), "ransac_score: matches or candidates"
         )
         _check(self.passes >= 1, "passes must be >= 1")
         _check(self.rotation_margin >= 1, "rotation_margin must be >= 1")

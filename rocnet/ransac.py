@@ -22,10 +22,18 @@ class PoseEstimate:
     inliers: np.ndarray  # (K,) bool
     success: bool
     reason: str = ""
+    # What the pose was ranked by where it is not ``inlier_count``: the candidates' support
+    # (``PoseConfig.ransac_score="candidates"``, ``candidate_support``).
+    score: int | None = None
 
     @property
     def inlier_count(self) -> int:
         return int(self.inliers.sum())
+
+    @property
+    def support(self) -> int:
+        """What poses are ranked by: ``score`` where set, else the inliers among the matches."""
+        return self.inlier_count if self.score is None else self.score
 
 
 def _failed(k: int, reason: str) -> PoseEstimate:
@@ -56,6 +64,28 @@ def required_iterations(inlier_ratio: float, confidence: float, sample: int = 3)
     return float(np.log1p(-confidence) / np.log1p(-p))
 
 
+def candidate_residuals(
+    transforms: np.ndarray, points: np.ndarray, partners: np.ndarray
+) -> np.ndarray:
+    """Squared distance from each moved point to the nearest of its partners, per transform:
+    transforms (n, 3, 4) or (n, 4, 4), points (P, 3), partners (P, C, 3) -> (n, P) float32."""
+    n, p = len(transforms), len(points)
+    h = np.vstack([points.T, np.ones((1, p))]).astype(np.float32)  # (4, P)
+    moved = (transforms[:, :3].astype(np.float32).reshape(-1, 4) @ h).reshape(n, 3, p)
+    d = moved[..., None] - partners.transpose(2, 0, 1).astype(np.float32)[None]  # (n, 3, P, C)
+    return np.einsum("ijkl,ijkl->ikl", d, d).min(-1)
+
+
+def candidate_support(
+    points: np.ndarray, partners: np.ndarray, transform: np.ndarray, threshold: float
+) -> int:
+    """How many of ``points`` (P, 3), moved by ``transform`` (4, 4), lie within ``threshold``
+    of any of their ``partners`` (P, C, 3): the support of a pose in the whole assignment."""
+    return int(
+        np.count_nonzero(candidate_residuals(transform[None], points, partners) < threshold**2)
+    )
+
+
 def ransac_pose(
     src: np.ndarray,
     tgt: np.ndarray,
@@ -65,6 +95,7 @@ def ransac_pose(
     refine: tuple[float, ...] = (),
     max_iters: int | None = None,
     confidence: float = 0.999,
+    support: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> PoseEstimate:
     """RANSAC over 3-point Kabsch hypotheses, drawn and scored in rounds of ``iters``, then a
     refit.
@@ -78,6 +109,11 @@ def ransac_pose(
     pairs with few right matches draw more. The result is Kabsch refit on the best hypothesis'
     inliers, repeated while the inlier set grows (at most 3x), then refit on the inliers of each
     tighter threshold in ``refine`` (fractions of it).
+
+    With ``support`` = (points (P, 3), partners (P, C, 3)), the hypotheses are drawn from the
+    matches as before but ranked by ``candidate_support`` (ties by the truncated residuals of
+    the points to their nearest partners); the rounds stop, and the refits run, on the matches'
+    inliers of the best of them (no refit where fewer than 3 of the matches are).
     """
     k = len(src)
     if k < 3:
@@ -102,18 +138,21 @@ def ransac_pose(
             moved = (h32.reshape(-1, 4) @ src_h).reshape(n, 3, k) - tgt32  # residuals (n, 3, K)
             sq = np.einsum("ijk,ijk->ik", moved, moved)  # (n, K)
             inlier = sq < threshold**2
-            count = np.where(valid, np.count_nonzero(inlier, axis=1), -1)
+            rank = sq if support is None else candidate_residuals(h32, *support)  # (n, K or P)
+            count = np.where(valid, np.count_nonzero(rank < threshold**2, axis=1), -1)
             tied = np.flatnonzero(count == count.max())
-            cost = np.minimum(sq[tied], threshold**2).sum(1)  # MSAC-style tie break
+            cost = np.minimum(rank[tied], threshold**2).sum(1)  # MSAC-style tie break
             i = tied[np.argmin(cost)]
             key = (int(count[i]), -float(cost.min()))
             if key > best_key:
                 best_key, transform, mask = key, hypotheses[i], inlier[i]
-        if best_key[0] >= 0 and drawn >= required_iterations(best_key[0] / k, confidence):
+        if best_key[0] >= 0 and drawn >= required_iterations(mask.sum() / k, confidence):
             break
     if best_key[0] < 0:
         return _failed(k, f"too few non-degenerate matches for a pose (all {k} collinear)")
     if mask.sum() < 3:
+        if support is not None:  # the candidates' pose, too few matches to refit it on
+            return PoseEstimate(transform, mask, success=True)
         return _failed(k, f"no hypothesis has 3 inliers under {threshold}")
     for _ in range(3):
         refit = kabsch(src[mask], tgt[mask])
@@ -204,8 +243,14 @@ def refine_on_candidates(
     return transform
 
 
-def ransac_with(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig) -> PoseEstimate:
-    """``ransac_pose`` with the iterations, threshold, seed and refits of a PoseConfig."""
+def ransac_with(
+    src: np.ndarray,
+    tgt: np.ndarray,
+    pose: PoseConfig,
+    support: tuple[np.ndarray, np.ndarray] | None = None,
+) -> PoseEstimate:
+    """``ransac_pose`` with the iterations, threshold, seed and refits of a PoseConfig (and its
+    ``support`` to rank by, where given)."""
     return ransac_pose(
         src,
         tgt,
@@ -215,6 +260,7 @@ def ransac_with(src: np.ndarray, tgt: np.ndarray, pose: PoseConfig) -> PoseEstim
         pose.refine,
         max_iters=pose.ransac_max_iters,
         confidence=pose.ransac_confidence,
+        support=support,
     )
 
 

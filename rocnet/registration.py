@@ -34,7 +34,7 @@ from rocnet.model import RoCNet
 from rocnet.normals import estimate_normals
 from rocnet.precision import autocast, resolve_device
 from rocnet.pretrained import load_pretrained
-from rocnet.ransac import PoseEstimate, ransac_with, refine_with, svd_pose
+from rocnet.ransac import PoseEstimate, candidate_support, ransac_with, refine_with, svd_pose
 
 
 @dataclass
@@ -239,16 +239,20 @@ def pose_from_assignment(
     log_assignment: torch.Tensor, src: np.ndarray, tgt: np.ndarray, pose: PoseConfig
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, PoseEstimate]:
     """Section "Pose Estimation" on one (1, N+1, M+1) assignment of src (N, 3) to tgt (M, 3):
-    the K_c best matches (``select_matches``), RANSAC on them (or the SVD of all of them), and
+    the K_c best matches (``select_matches``), RANSAC on them (or the SVD of all of them), its
+    hypotheses ranked by their inliers or by every point's candidates (``ransac_score``), and
     the RANSAC pose refit on every point's candidates (``PoseConfig.candidate_iters``; the
     estimate keeps RANSAC's inliers). -> src rows, tgt rows, probabilities, estimate"""
     rows, cols, scores = select_matches(log_assignment, pose.top_k)
     if pose.estimator == "svd":
         return rows, cols, scores, svd_pose(src[rows], tgt[cols])
-    est = ransac_with(src[rows], tgt[cols], pose)
+    candidates = candidates_of(log_assignment, pose.candidates)
+    support = (src, tgt[candidates]) if pose.ransac_score == "candidates" else None
+    est = ransac_with(src[rows], tgt[cols], pose, support)
     if est.success and pose.candidate_iters:
-        candidates = candidates_of(log_assignment, pose.candidates)
         est.transform = refine_with(src, tgt, candidates, est.transform, pose)
+    if est.success and support is not None:
+        est.score = candidate_support(*support, est.transform, pose.inlier_threshold)
     return rows, cols, scores, est
 
 
@@ -362,8 +366,9 @@ class NetworkPass:
 
     @property
     def support(self) -> tuple[bool, int]:
-        """What trials and passes are ranked by: a pose at all, then its RANSAC inliers."""
-        return self.estimate.success, self.estimate.inlier_count
+        """What trials and passes are ranked by: a pose at all, then its RANSAC inliers (or its
+        candidates' support, ``PoseConfig.ransac_score``)."""
+        return self.estimate.success, self.estimate.support
 
     @property
     def inlier_share(self) -> float:
@@ -446,9 +451,9 @@ def search_wanted(best: NetworkPass, pose: PoseConfig) -> bool:
 def search_keeps(best: NetworkPass, turned: NetworkPass, pose: PoseConfig) -> bool:
     """``rotation_search``'s rule: whether the pass ``turned``, from a searched orientation,
     replaces ``best``, from src as given: when ``best`` found no pose, or ``turned`` has more
-    than ``pose.rotation_margin`` times its RANSAC inliers."""
+    than ``pose.rotation_margin`` times its RANSAC inliers (its support: ``NetworkPass``)."""
     return not best.estimate.success or (
-        turned.estimate.inlier_count > pose.rotation_margin * best.estimate.inlier_count
+        turned.estimate.support > pose.rotation_margin * best.estimate.support
     )
 
 

@@ -7,7 +7,13 @@ from rocnet.config import PoseConfig
 from rocnet.geometry import apply_transform, random_pose
 from rocnet.metrics import pair_errors
 from rocnet.normals import estimate_normals
-from rocnet.ransac import ransac_pose, refine_on_candidates, required_iterations, svd_pose
+from rocnet.ransac import (
+    candidate_support,
+    ransac_pose,
+    refine_on_candidates,
+    required_iterations,
+    svd_pose,
+)
 
 
 def correspondences(seed=0, k=256, outliers=0.5, noise=0.0):
@@ -184,3 +190,43 @@ def test_bad_refit_settings_are_refused():
     ):
         with pytest.raises(ValueError, match=field):
             PoseConfig(**{field: value})
+
+
+def test_ranking_by_the_candidates_support_finds_the_pose_the_whole_assignment_agrees_on():
+    """The wrong-basin failure of low-overlap pairs: among the K_c mutual best matches, more
+    agree on a wrong pose (a twin: tgt holds a second, turned copy of the surface) than on the
+    true one, while each point's few most likely partners hold its true partner far more often
+    than its twin. Ranked by the matches' inliers RANSAC takes the twin; ranked by the
+    candidates' support, the truth."""
+    rng = np.random.default_rng(5)
+    n, c = 512, 4
+    pose = random_pose(rng)
+    twin = rotated_by(pose, 120.0, axis=(1.0, 0.0, 0.0))
+    src = rng.uniform(-1, 1, size=(n, 3))
+    tgt = np.concatenate([apply_transform(src, pose), apply_transform(src, twin)])  # (2n, 3)
+    cand = rng.integers(0, 2 * n, size=(n, c))
+    right = rng.random(n) < 0.5
+    cand[right, 0] = np.flatnonzero(right)
+    by_twin = rng.random(n) < 0.15
+    cand[by_twin, 1] = n + np.flatnonzero(by_twin)
+    # K_c = 256 matches: 30 right, 50 the twin's, the rest random.
+    rows = rng.permutation(n)[:256]
+    cols = rng.integers(0, 2 * n, size=256)
+    cols[:30] = rows[:30]
+    cols[30:80] = n + rows[30:80]
+    on_matches = ransac_pose(src[rows], tgt[cols], seed=0, max_iters=5000)
+    on_support = ransac_pose(src[rows], tgt[cols], seed=0, max_iters=5000, support=(src, tgt[cand]))
+    error = {
+        k: pair_errors(e.transform[None], pose[None])[0][0]
+        for k, e in (("matches", on_matches), ("support", on_support))
+    }
+    assert error["matches"] > 90 and error["support"] < 1e-3, error
+    assert on_support.inliers[:30].all() and not on_support.inliers[30:80].any()
+    assert candidate_support(src, tgt[cand], pose, 0.05) > 2 * candidate_support(
+        src, tgt[cand], twin, 0.05
+    )
+
+
+def test_an_unknown_ransac_score_is_refused():
+    with pytest.raises(ValueError, match="ransac_score"):
+        PoseConfig(ransac_score="fitness")

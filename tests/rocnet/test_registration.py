@@ -17,9 +17,10 @@ def errors(pred, gt):
     return rot, float(np.linalg.norm(gt[:3, 3] - pred[:3, 3]))
 
 
-def test_register_recovers_the_pose_of_the_trained_pair(overfit):
+@pytest.mark.parametrize("ransac_score", ["matches", "candidates"])
+def test_register_recovers_the_pose_of_the_trained_pair(overfit, ransac_score):
     pair = overfit.pair
-    result = register(pair.src, pair.tgt, overfit.model)
+    result = register(pair.src, pair.tgt, overfit.model, pose=PoseConfig(ransac_score=ransac_score))
     assert result.success, result.reason
     rot, trans = errors(result.transform, pair.transform)
     assert rot < 1.0 and trans < 0.01
