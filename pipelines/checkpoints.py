@@ -64,6 +64,7 @@ def save(
 
 
 FIRST_LAYER = "descriptor.convs.0."  # what ``dgcnn_input`` changes
+LOCAL = "local."  # the FPFH input's MLP (``local_features``)
 
 
 def init_weights(model: RoCNet, path: str, device: torch.device) -> None:
@@ -73,6 +74,8 @@ def init_weights(model: RoCNet, path: str, device: torch.device) -> None:
 
     - a different ``dgcnn_input`` changes only the first DGCNN layer: that layer starts afresh
       and every other weight is loaded;
+    - ``local_features: fpfh`` from a checkpoint without it: the FPFH input's MLP starts at
+      zero (``rocnet.model.LocalFeatures``), so the model starts from the checkpoint's function;
     - more attention ``layers`` than the checkpoint's: its L layers are loaded into the first L,
       and each new one is appended as an identity (``AttentionLayer.start_as_identity``), so
       the deeper model starts from the checkpoint's function."""
@@ -82,6 +85,8 @@ def init_weights(model: RoCNet, path: str, device: torch.device) -> None:
     weights = payload["model"]
     fresh = [FIRST_LAYER] if theirs["dgcnn_input"] != ours["dgcnn_input"] else []
     weights = {k: v for k, v in weights.items() if not k.startswith(tuple(fresh))}
+    if ours["local_features"] != "none" and theirs["local_features"] == "none":
+        fresh.append(LOCAL)
     grown = list(range(theirs["layers"], ours["layers"]))  # empty unless ours is deeper
     new = tuple(fresh + [f"layers.{i}." for i in grown])
     try:
@@ -99,7 +104,7 @@ def init_weights(model: RoCNet, path: str, device: torch.device) -> None:
     print(
         f"[init_from] {path}"
         + (f"; changed: {changed}" if changed else "")
-        + (f"; starts afresh: {fresh[0]}*" if fresh else "")
+        + (f"; starts afresh: {', '.join(f + '*' for f in fresh)}" if fresh else "")
         + (f"; new identity layers: {grown}" if grown else ""),
         file=sys.stderr,
     )

@@ -37,6 +37,12 @@ class ModelConfig:
     # point-pair features of the xyz kNN graph (|d| and the cosines between d and the normals,
     # in absolute value with normal_angle: unsigned), so the network is rotation-invariant.
     dgcnn_input: str = "xyz"
+    # Beyond the paper. "fpfh": each point's FPFH (normals within fpfh_radii[0], features within
+    # fpfh_radii[1], unit sphere; rocnet.fpfh.point_fpfh), mapped by a small MLP whose last layer
+    # starts at zero and added to its DGCNN descriptor, so a model fine-tuned from an xyz
+    # checkpoint starts from that checkpoint's function. "none": the paper's descriptor alone.
+    local_features: str = "none"
+    fpfh_radii: tuple[float, float] = (0.15, 0.3)
     normal_radius: float = 0.3  # paper: r = 30 cm on unit-sphere objects
     normal_max_nn: int = 128  # paper: K_nn = 128
     # "signed": the paper's angle between the sign-fixed normals, in [0, pi]. "unsigned": the
@@ -61,6 +67,11 @@ class ModelConfig:
         _check(self.attention_mode in ("binned", "exact"), "attention_mode: binned or exact")
         _check(self.dgcnn_graph in ("dynamic", "static"), "dgcnn_graph: dynamic or static")
         _check(self.dgcnn_input in ("xyz", "ppf"), "dgcnn_input: xyz or ppf")
+        _check(self.local_features in ("none", "fpfh"), "local_features: none or fpfh")
+        _check(
+            len(self.fpfh_radii) == 2 and 0 < self.fpfh_radii[0] <= self.fpfh_radii[1],
+            "fpfh_radii: (normals, features), 0 < normals <= features",
+        )
         _check(self.normal_angle in ("signed", "unsigned"), "normal_angle: signed or unsigned")
         _check(self.angle_bins >= 2, "angle_bins must be >= 2")
         _check(self.sinkhorn_iters >= 1, "sinkhorn_iters must be >= 1")

@@ -6,6 +6,7 @@ voxels) for a voxel of 0.05, chosen once and not tuned on any test set.
 
     fpfh_ransac(src (N, 3), tgt (M, 3), BaselineParams(), pose) -> (4, 4)
     fpfh_pose(src, tgt, BaselineParams(), pose) -> ((4, 4), share of its matches it fits)
+    point_fpfh(points (N, 3), normals (N, 3)) -> (N, 33), the network's FPFH input
 """
 
 from __future__ import annotations
@@ -52,6 +53,26 @@ def featured(src: np.ndarray, tgt: np.ndarray, p: BaselineParams):
     o3d.utility.random.seed(p.seed)
     a, b = cloud(src, 2 * p.voxel), cloud(tgt, 2 * p.voxel)
     return a, b, fpfh(a, 5 * p.voxel), fpfh(b, 5 * p.voxel)
+
+
+def point_fpfh(
+    points: np.ndarray, normals: np.ndarray, radii: tuple[float, float] = (0.15, 0.3)
+) -> np.ndarray:
+    """The FPFH of each point as the network's input (``ModelConfig.local_features: fpfh``):
+    points (N, 3) of a unit-sphere cloud and its sign-fixed normals (N, 3) -> (N, 33) float32.
+
+    ``radii``: the normals' and the features' (``ModelConfig.fpfh_radii``). The normals are
+    estimated afresh within the first, and each takes the sign of the one in ``normals`` (Open3D
+    orients a re-estimated normal to agree with the one it replaces), so the features follow
+    eq. (1)'s sign rule, not the eigen solver's. Each of FPFH's three 11-bin histograms is
+    scaled to sum to 1 and square-rooted (the Hellinger map), so that a Euclidean distance
+    between two points' features compares their histograms."""
+    pcd = cloud(points)
+    pcd.normals = o3d.utility.Vector3dVector(np.asarray(normals, np.float64))
+    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radii[0], max_nn=30))
+    hist = np.asarray(fpfh(pcd, radii[1]).data, np.float64).T.reshape(len(points), 3, 11)
+    hist = hist / np.maximum(hist.sum(-1, keepdims=True), 1e-12)
+    return np.sqrt(np.clip(hist, 0, None)).reshape(len(points), 33).astype(np.float32)
 
 
 def found_nothing(t: np.ndarray) -> bool:

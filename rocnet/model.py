@@ -6,6 +6,7 @@ import io
 import math
 from pathlib import Path
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -13,6 +14,7 @@ from rocnet.attention import AngleBins, CrossAttention, GeometricSelfAttention, 
 from rocnet.config import ModelConfig, config_to_dict, from_dict
 from rocnet.descriptor import DGCNN
 from rocnet.embedding import NormalAngleEmbedding, normal_angles
+from rocnet.fpfh import point_fpfh
 from rocnet.io import atomic_write
 from rocnet.matching import sinkhorn
 from rocnet.precision import full_precision
@@ -45,11 +47,36 @@ class AttentionLayer(nn.Module):
         return self.cross_update(x, mx), self.cross_update(y, my)
 
 
+class LocalFeatures(nn.Module):
+    """Beyond the paper (``local_features: fpfh``): each point's FPFH, a classical descriptor
+    that no rigid motion changes, mapped to the descriptor width by an MLP whose last layer
+    starts at zero, to be added to the DGCNN descriptor. The histograms are computed by Open3D
+    on the CPU, without gradients (they are inputs, as the normals are)."""
+
+    WIDTH = 33  # FPFH: three 11-bin histograms
+
+    def __init__(self, dim: int, radii: tuple[float, float]):
+        super().__init__()
+        self.radii = tuple(radii)
+        self.mlp = nn.Sequential(nn.Linear(self.WIDTH, dim), nn.LeakyReLU(0.2), nn.Linear(dim, dim))
+        nn.init.zeros_(self.mlp[-1].weight)
+        nn.init.zeros_(self.mlp[-1].bias)
+
+    def forward(self, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
+        """points, normals: (B, N, 3) -> (B, N, dim)."""
+        pts = points.detach().double().cpu().numpy()
+        nrm = normals.detach().double().cpu().numpy()
+        hist = np.stack([point_fpfh(p, n, self.radii) for p, n in zip(pts, nrm, strict=True)])
+        hist = torch.from_numpy(hist).to(points.device, self.mlp[0].weight.dtype)
+        return self.mlp(hist)
+
+
 class RoCNet(nn.Module):
     """RoCNet: matches two point clouds and returns a log-assignment with dustbins.
 
     1. DGCNN descriptors f^X, f^Y of both clouds (shared weights); from xyz (the paper's) or
-       from point-pair features (``dgcnn_input: ppf``, rotation-invariant).
+       from point-pair features (``dgcnn_input: ppf``, rotation-invariant); with
+       ``local_features: fpfh`` each point's FPFH, mapped by an MLP, is added.
     2. Angles between the sign-fixed PCA normals of every pair of points in each cloud, and
        their sinusoidal embedding e_ij = g(theta_ij) W_E (eq. 2).
     3. L times: geometric self-attention inside each cloud (eqs. 3-4), then cross-attention
@@ -69,6 +96,8 @@ class RoCNet(nn.Module):
             config.dgcnn_input,
             signed=config.normal_angle == "signed",
         )
+        if config.local_features == "fpfh":
+            self.local = LocalFeatures(config.dim, config.fpfh_radii)
         self.embedding = NormalAngleEmbedding(config.dim, config.angle_tau)
         self.layers = nn.ModuleList(
             AttentionLayer(config.dim, config.heads) for _ in range(config.layers)
@@ -103,6 +132,8 @@ class RoCNet(nn.Module):
         mode = mode or self.config.attention_mode
         x = self.descriptor(src, src_normals)  # (B, N, D)
         y = self.descriptor(tgt, tgt_normals)  # (B, M, D)
+        if self.config.local_features == "fpfh":
+            x, y = x + self.local(src, src_normals), y + self.local(tgt, tgt_normals)
         geo_x, geo_y = self._geometry(src_normals, mode), self._geometry(tgt_normals, mode)
         for layer in self.layers:
             x, y = layer(x, y, geo_x, geo_y)

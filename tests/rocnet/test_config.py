@@ -32,6 +32,8 @@ def test_nested_sections_and_dotted_overrides(tmp_path):
         (ModelConfig, "dim: sixty\n", "expected int"),
         (ModelConfig, "dim: 30\n", "multiple of heads"),
         (ModelConfig, "attention_mode: fast\n", "binned or exact"),
+        (ModelConfig, "local_features: sift\n", "local_features: none or fpfh"),
+        (ModelConfig, "fpfh_radii: [0.3, 0.15]\n", "0 < normals <= features"),
         (ModelConfig, "- 1\n- 2\n", "mapping"),
         (ModelConfig, "dim: [\n", "not valid YAML"),
         (PoseConfig, "icp_normal_radius: 0\n", "icp_normal_radius must be > 0"),

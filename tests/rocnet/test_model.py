@@ -140,3 +140,71 @@ def test_a_ppf_descriptor_without_normals_is_a_clear_error():
 
     with pytest.raises(ValueError, match="needs the points' normals"):
         DGCNN(16, (8, 8), k=4, inputs="ppf")(torch.randn(1, 10, 3))
+
+
+def test_the_fpfh_input_describes_a_surface_as_it_lies_not_as_it_is_posed():
+    """``local_features: fpfh`` feeds each point's FPFH (rocnet.fpfh.point_fpfh): three
+    histograms, each of unit norm after the Hellinger map, that a rigid motion leaves nearly as
+    they were (the normals move with the cloud exactly, but rounding moves a pair's angles
+    across a bin edge now and then, and the square root magnifies it in nearly empty bins),
+    and that tell different parts of a surface apart."""
+    from datagen.shapes import make_shape
+    from rocnet.fpfh import point_fpfh
+    from rocnet.geometry import apply_transform, random_pose
+    from rocnet.normals import estimate_normals
+
+    points = make_shape(3, 0).points[:1024]
+    points = (points - points.mean(0)) / np.linalg.norm(points - points.mean(0), axis=1).max()
+    normals = estimate_normals(points, 0.3, 128)
+    feats = point_fpfh(points, normals)
+    assert feats.shape == (1024, 33) and feats.dtype == np.float32
+    np.testing.assert_allclose((feats**2).reshape(-1, 3, 11).sum(-1), 1.0, atol=1e-5)
+
+    pose = random_pose(np.random.default_rng(0), 180.0, 0.5)
+    moved = point_fpfh(apply_transform(points, pose), normals @ pose[:3, :3].T)
+    same = np.abs(moved - feats).max(1) < 0.05
+    assert same.mean() > 0.97, same.mean()
+    # Not a constant: two points' features differ by more than a rigid motion changes one's.
+    spread = np.linalg.norm(feats[:, None] - feats[None, ::64], axis=-1)
+    assert np.median(spread) > 20 * np.median(np.linalg.norm(moved - feats, axis=1))
+
+
+def test_an_fpfh_model_starts_as_its_xyz_checkpoint_and_trains_its_fpfh_input(tmp_path, capsys):
+    """Fine-tuned from an xyz checkpoint (``init_from``), the model with the FPFH input
+    returns the checkpoint's assignment until it trains, training reaches the FPFH MLP, and
+    the trained model's checkpoint loads with its config."""
+    from dataclasses import replace
+
+    from pipelines.checkpoints import init_weights
+    from rocnet.matching import dense_assignment, gap_loss
+
+    torch.manual_seed(0)
+    xyz = RoCNet(TINY).eval()
+    save_checkpoint(tmp_path / "xyz.pt", xyz)
+    model = RoCNet(replace(TINY, local_features="fpfh"))
+    init_weights(model, str(tmp_path / "xyz.pt"), torch.device("cpu"))
+    assert "starts afresh: local.*" in capsys.readouterr().err
+    g = torch.Generator().manual_seed(3)
+    src, tgt, ns, nt = random_clouds(g, 64, 64)
+    src, tgt = src / 3, tgt / 3  # inside the unit sphere, where fpfh_radii are meant
+    with torch.no_grad():
+        before = xyz(src, tgt, ns, nt)["log_assignment"]
+    torch.testing.assert_close(model.eval()(src, tgt, ns, nt)["log_assignment"], before)
+
+    gt = dense_assignment(torch.stack([torch.arange(64), torch.arange(64)], 1), 64, 64)[None]
+    model.train()
+    opt = torch.optim.Adam(model.parameters(), lr=1e-2)
+    for _ in range(3):
+        loss = gap_loss(model(src, tgt, ns, nt)["log_assignment"], gt, TINY.gap_alpha)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert model.local.mlp[-1].weight.abs().sum() > 0  # the FPFH input now counts
+    model.eval()
+    save_checkpoint(tmp_path / "fpfh.pt", model)
+    loaded = RoCNet.from_checkpoint(tmp_path / "fpfh.pt")
+    assert loaded.config.local_features == "fpfh"
+    with torch.no_grad():
+        after = model(src, tgt, ns, nt)["log_assignment"]
+        torch.testing.assert_close(loaded(src, tgt, ns, nt)["log_assignment"], after)
+    assert not torch.allclose(after, before)
