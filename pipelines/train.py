@@ -71,6 +71,10 @@ class TrainConfig:
     # dgcnn_input or more attention layers (pipelines.checkpoints.init_weights).
     init_from: str | None = None
     precision: str = "auto"  # fp32 | bf16 | auto (rocnet.precision)
+    # The FPFH input's MLP (model.local_features: fpfh) learns at lr times this. It starts at
+    # zero, and at v24's fine-tuning rate it stayed below 1% of the descriptor's norm for 950
+    # steps (docs/method.md, "FPFH in the descriptor").
+    local_lr_scale: float = 1.0
     # Augmentation: each training target turned by up to this many degrees about a random axis
     # (rocnet.data.RandomTurns), as two real scans differ by their view change. 0: none.
     turn_deg: float = 0.0
@@ -89,6 +93,18 @@ def lr_at(step: int, total: int, cfg: TrainConfig) -> float:
     progress = (step - cfg.warmup_steps) / max(1, total - cfg.warmup_steps)
     cosine = 0.5 * (1 + math.cos(math.pi * progress))
     return cfg.lr * (cfg.min_lr_ratio + (1 - cfg.min_lr_ratio) * cosine)
+
+
+def param_groups(model: torch.nn.Module, cfg: TrainConfig) -> list[dict]:
+    """Adam's parameter groups: the FPFH input's MLP (``local.*``) at ``local_lr_scale``, every
+    other weight at 1; each group's ``lr_scale`` multiplies the schedule's rate."""
+    named = list(model.named_parameters())
+    local = [p for n, p in named if n.startswith(checkpoints.LOCAL)]
+    rest = [p for n, p in named if not n.startswith(checkpoints.LOCAL)]
+    groups = [{"params": rest, "lr_scale": 1.0}]
+    if local:
+        groups.append({"params": local, "lr_scale": cfg.local_lr_scale})
+    return groups
 
 
 def total_steps(cfg: TrainConfig, manifest: dict | None, world: int) -> int:
@@ -113,7 +129,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
     # -- model, optimizer, resume ----------------------------------------------------------------
     torch.manual_seed(cfg.seed)
     model = RoCNet(cfg.model).to(device).train()
-    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    opt = torch.optim.Adam(param_groups(model, cfg), lr=cfg.lr)
     state = checkpoints.Resumed()
     if resume and ckpt_path.is_file():
         state = checkpoints.resume(ckpt_path, model, opt, device)
@@ -187,7 +203,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
         for step in range(state.step, steps):
             lr = lr_at(step, steps, cfg)
             for group in opt.param_groups:
-                group["lr"] = lr
+                group["lr"] = lr * group.get("lr_scale", 1.0)  # none in older checkpoints
             faults.train_step(step, rank)
             loss_sum = 0.0
             for micro in range(cfg.grad_accum):

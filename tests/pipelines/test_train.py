@@ -587,3 +587,35 @@ def test_two_launchers_rendezvous_like_two_nodes(data):
     assert len(runs) == 1
     steps = sorted(m.step for m in c.get_metric_history(runs[0].info.run_id, "loss"))
     assert steps == list(range(12))
+
+
+@pytest.mark.parametrize("scale", [0.0, 1.0])
+def test_the_fpfh_input_trains_at_its_own_rate_from_an_xyz_checkpoint(data, scale):
+    """``model.local_features: fpfh`` fine-tuned from an xyz checkpoint: the FPFH MLP's last
+    layer starts at zero and moves only where ``local_lr_scale`` lets it, while the network
+    it joins trains at the base rate either way."""
+    from pipelines.train import TrainConfig
+    from pipelines.train import train as train_in_process
+    from rocnet.config import load_config
+    from rocnet.model import RoCNet, save_checkpoint
+
+    torch.manual_seed(6)
+    start = RoCNet(ModelConfig(**TINY_MODEL))
+    save_checkpoint(data / "xyz-start.pt", start)
+    name = f"fpfh-{scale:g}"
+    path = write_config(
+        data,
+        name,
+        model={**TINY_MODEL, "local_features": "fpfh"},
+        steps=3,
+        val_every=0,
+        register=False,
+        init_from=str(data / "xyz-start.pt"),
+        local_lr_scale=scale,
+    )
+    assert train_in_process(load_config(TrainConfig, path)) == 0
+    end = RoCNet.from_checkpoint(data / name / "checkpoints" / "last.pt").state_dict()
+    moved = end["local.mlp.2.weight"].abs().sum().item()
+    assert (moved > 0) == (scale > 0), moved
+    key = "final_proj.weight"
+    assert not torch.equal(end[key], start.state_dict()[key])

@@ -1,6 +1,6 @@
 # v29 candidate (issue 14, session 39): v24 fine-tuned for 1,500 steps on 2,400 fresh pairs of
 # v24's hard views (datagen-v29-{primitives,organic}-hard-1024.yaml), the control: the same run without the FPFH input.
-# The two runs ran side by side, one thread each, same seed, data and schedule. Chosen by
+# Ran beside the FPFH run, one thread, same seed, data and schedule. Chosen by
 # promote-cut.yaml against v24 only if it beats the control on the validation screen.
 train_shards: runs/scans/shards/v29-primitives-hard-1024,runs/scans/shards/v29-organic-hard-1024
 val_shards: runs/scans/shards/val-organic-scans,runs/scans/shards/val-organic-lowoverlap,runs/scans/shards/val-organic-cut

@@ -1,7 +1,9 @@
 # v29 candidate (issue 14, session 39): v24 fine-tuned for 1,500 steps on 2,400 fresh pairs of
 # v24's hard views (datagen-v29-{primitives,organic}-hard-1024.yaml), with each point's FPFH added to its descriptor (model.local_features: fpfh, the MLP starting at zero so the run starts from v24's function).
-# The two runs ran side by side, one thread each, same seed, data and schedule. Chosen by
-# promote-cut.yaml against v24 only if it beats the control on the validation screen.
+# The FPFH MLP learns at 20 times the rate (local_lr_scale): a first run at the base rate was
+# stopped at step 1,050, its FPFH term still below 1% of the descriptor's norm. Same seed, data
+# and schedule as the control. Chosen by promote-cut.yaml against v24 only if it beats the
+# control on the validation screen.
 train_shards: runs/scans/shards/v29-primitives-hard-1024,runs/scans/shards/v29-organic-hard-1024
 val_shards: runs/scans/shards/val-organic-scans,runs/scans/shards/val-organic-lowoverlap,runs/scans/shards/val-organic-cut
 init_from: rocnet/weights/rocnet-small.pt
@@ -15,6 +17,7 @@ model:
   local_features: fpfh
 steps: 1500
 lr: 1.0e-4
+local_lr_scale: 20
 warmup_steps: 100
 seed: 29
 val_every: 750
