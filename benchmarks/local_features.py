@@ -1,8 +1,8 @@
 """What the FPFH input (``model.local_features: fpfh``, docs/method.md "FPFH in the descriptor")
 costs a pair: ``register()`` by stage with the shipped model and with the same model given the
 FPFH input (its MLP started at zero, as a fine-tune from the shipped weights starts: timing does
-not depend on its values), on the same partial + noise pairs in one run, and ``point_fpfh`` on
-one cloud alone.
+not depend on its values), on the same partial + noise pairs in one run; then one network
+forward of each, and ``point_fpfh`` on one cloud alone.
 
     python benchmarks/local_features.py [--pairs 9] [--points 1024]
 """
@@ -69,10 +69,19 @@ def main() -> None:
         rows,
     )
 
-    prep = prepare(pairs[0].src, pairs[0].tgt, shipped.config)  # clouds of N points already
+    prep = prepare(pairs[1].src, pairs[1].tgt, shipped.config)  # clouds of N points already
+    inputs = prep.tensors()
+    with torch.inference_mode():
+        forward = {
+            name: median_time(lambda m=m: m(**inputs), repeat=10) for name, m in models.items()
+        }
+    print(
+        "\nOne network forward on one pair, median of 10: "
+        + ", ".join(f"{name} {t * 1000:.0f} ms" for name, t in forward.items())
+    )
     pts, nrm = prep.src.astype("float64"), prep.src_normals.astype("float64")
     alone = median_time(lambda: point_fpfh(pts, nrm, local.config.fpfh_radii), repeat=20)
-    print(f"\npoint_fpfh on one cloud of {len(pts)} points, median of 20: {alone * 1000:.1f} ms")
+    print(f"point_fpfh on one cloud of {len(pts)} points, median of 20: {alone * 1000:.1f} ms")
 
 
 if __name__ == "__main__":
