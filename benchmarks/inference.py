@@ -46,6 +46,20 @@ def pairs_of(points: int, count: int) -> list:
     ]
 
 
+def stage_medians(pairs: list, models: dict, **options) -> dict[str, dict[str, float]]:
+    """Each model's median ``register()`` time by stage (``RegistrationResult.timings``), in ms,
+    over ``pairs`` after the first (a warm-up); the models alternate pair by pair, so a drift
+    in the machine's speed reaches them alike. ``options`` go to ``register``."""
+    stages: dict[str, dict[str, list[float]]] = {name: {} for name in models}
+    for i, pair in enumerate(pairs):
+        for name, model in models.items():
+            result = register(pair.src, pair.tgt, model, **options)
+            for k, v in result.timings.items():
+                if i:
+                    stages[name].setdefault(k, []).append(v * 1000)
+    return {name: {k: statistics.median(v) for k, v in s.items()} for name, s in stages.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--pairs", type=int, default=5)
@@ -72,13 +86,7 @@ def main() -> None:
         rows.append([n, "FPFH + RANSAC", "-", "-", "-", "-", f"{fpfh_ms:.0f}", "1.00"])
         for name, model in models.items():
             for precision in precisions:
-                stages: dict[str, list[float]] = {}
-                for i, pair in enumerate(pairs):
-                    result = register(pair.src, pair.tgt, model, precision=precision, num_points=n)
-                    for k, v in result.timings.items():
-                        if i:
-                            stages.setdefault(k, []).append(v * 1000)
-                med = {k: statistics.median(v) for k, v in stages.items()}
+                med = stage_medians(pairs, {name: model}, precision=precision, num_points=n)[name]
                 rows.append(
                     [
                         n,

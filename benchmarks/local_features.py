@@ -10,7 +10,6 @@ forward of each, and ``point_fpfh`` on one cloud alone.
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -19,10 +18,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import torch  # noqa: E402
 from common import machine, median_time, print_table  # noqa: E402
-from inference import pairs_of  # noqa: E402
+from inference import pairs_of, stage_medians  # noqa: E402
 
 from pipelines.checkpoints import init_weights  # noqa: E402
-from rocnet import RoCNet, register  # noqa: E402
+from rocnet import RoCNet  # noqa: E402
 from rocnet.fpfh import point_fpfh  # noqa: E402
 from rocnet.pretrained import load_pretrained, pretrained_path  # noqa: E402
 from rocnet.registration import prepare  # noqa: E402
@@ -40,14 +39,7 @@ def main() -> None:
     pairs = pairs_of(args.points, args.pairs)
     print(f"Machine: {machine()}\n")
 
-    stages: dict[str, dict[str, list[float]]] = {name: {} for name in models}
-    for i, pair in enumerate(pairs):  # the models alternate pair by pair, against drift
-        for name, model in models.items():
-            result = register(pair.src, pair.tgt, model, num_points=args.points)
-            for k, v in result.timings.items():
-                if i:  # the first pair warms up
-                    stages[name].setdefault(k, []).append(v * 1000)
-    med = {name: {k: statistics.median(v) for k, v in s.items()} for name, s in stages.items()}
+    med = stage_medians(pairs, models, num_points=args.points)  # alternating, after a warm-up
     base = med["shipped (none)"]["total"]
     rows = [
         [
