@@ -47,9 +47,10 @@ demo: setup
 	$(BIN)/rocnet demo
 
 # One pytest worker per core (pytest-xdist); a test file's tests stay on one worker, so its
-# module fixtures (a trained model, a built wheel, a registry) are made once.
+# module fixtures (a trained model, a built wheel, a registry) are made once. The 15 slowest
+# tests are listed at the end, so a CI log shows where the time goes.
 test: setup lint
-	$(BIN)/python -m pytest -n auto --dist loadfile
+	$(BIN)/python -m pytest -n auto --dist loadfile --durations=15
 
 lint: setup
 	$(BIN)/ruff check .
