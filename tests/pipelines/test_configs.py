@@ -88,6 +88,24 @@ def test_no_validation_or_promotion_shape_is_a_training_shape(folder):
         assert not shared, f"{path.name} validates on training shapes {shared}"
 
 
+def test_the_held_out_screen_sets_are_in_no_training_validation_or_promotion_set():
+    """benchmarks/screen.sh on runs/scans/shards/heldout: shapes no model trained or was chosen
+    on, the protocol and parameters of the validation set each one twins."""
+    made = datagen_by_out("scans")
+    held = {out: c for out, c in made.items() if Path(out).name.startswith("heldout-")}
+    assert len(held) == 4, sorted(held)
+    used = {source_key(made[s]) for _, train, val in runs("scans") for s in train + val}
+    others = {source_key(c) for out, c in made.items() if out not in held}
+    for out, cfg in held.items():
+        assert source_key(cfg) not in used | others, f"{out}: its shapes are in another set"
+        twin = made[out.replace("heldout-", "val-")]
+        assert (cfg.protocols, cfg.params, cfg.source.family) == (
+            twin.protocols,
+            twin.params,
+            twin.source.family,
+        ), f"{out} is not its validation set's twin"
+
+
 @pytest.mark.parametrize("script", ["scan_suite.sh", "dense_views.sh"])
 def test_the_scored_generated_shapes_are_in_no_training_set(script):
     text = (ROOT / "benchmarks" / script).read_text()
