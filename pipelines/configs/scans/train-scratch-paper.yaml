@@ -3,7 +3,7 @@
 # scratch, on GPUs, on 96,000 pairs of v24's kind (datagen-scratch-{organic,primitives,
 # composite}-1024.yaml), with v24's turn and validation sets. Every shipped model so far is the
 # small model (d = 64, L = 3) fine-tuned on 2 CPU cores; v25 to v29 say that model has stopped
-# moving. Not run here: on this machine a step at this size takes several seconds
+# moving. Not run here: on this machine a step of 8 pairs at this size takes about 20 s
 # (docs/method.md, "A recipe for the paper's size"), so it is sized for a cluster:
 #   sbatch --nodes 2 cluster/slurm/train.sbatch pipelines/configs/scans/train-scratch-paper.yaml
 # 4 GPUs x 8 accumulated pairs = 32 pairs a step, 30 epochs = 90,000 steps (steps follow the
