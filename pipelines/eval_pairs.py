@@ -4,6 +4,7 @@ unique in the run, so results can be keyed by it."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Iterator
 from pathlib import Path
@@ -14,8 +15,9 @@ from datagen.pairs import ALL_PROTOCOLS, REAL_PROTOCOLS, make_pair
 from datagen.shards import real_pair, shape_sample
 from datagen.sources import load_shapes
 from rocnet.config import config_hash, config_to_dict
-from rocnet.data import reader, shard_urls
+from rocnet.data import reader, shard_urls, turn_frame
 from rocnet.evaluation import EvalPair
+from rocnet.geometry import random_turn
 
 
 def is_shard_spec(data: str) -> bool:
@@ -24,13 +26,37 @@ def is_shard_spec(data: str) -> bool:
 
 
 def test_pairs(cfg) -> tuple[Iterator[EvalPair], dict | None, int | None]:
-    """``cfg`` (an EvalConfig) -> (pairs, the data's manifest, how many pairs are expected)."""
+    """``cfg`` (an EvalConfig) -> (pairs, the data's manifest, how many pairs are expected),
+    each pair seen in a turned frame where ``cfg.frame_deg`` > 0 (``turned_frames``)."""
+    if not 0 <= cfg.frame_deg <= 180:
+        raise ValueError(f"frame_deg must be in [0, 180] degrees, got {cfg.frame_deg}")
     if is_shard_spec(cfg.data):
         pairs, manifest = shard_pairs(cfg.data, cfg.max_pairs)
         total = (manifest or {}).get("num_samples")
-        return pairs, manifest, min(total, cfg.max_pairs) if total and cfg.max_pairs else total
-    pairs, manifest = generated_pairs(cfg)
-    return pairs, manifest, cfg.pairs * len(manifest["protocols"])
+        total = min(total, cfg.max_pairs) if total and cfg.max_pairs else total
+    else:
+        pairs, manifest = generated_pairs(cfg)
+        total = cfg.pairs * len(manifest["protocols"])
+    if cfg.frame_deg > 0:
+        pairs = turned_frames(pairs, cfg.frame_deg, cfg.seed)
+    return pairs, manifest, total
+
+
+def turned_frames(pairs: Iterator[EvalPair], max_deg: float, seed: int) -> Iterator[EvalPair]:
+    """Each pair seen in a frame turned by ``random_turn(max_deg)`` (``rocnet.data.turn_frame``:
+    both clouds and the whole object alike, the pose conjugated), from one generator seeded by
+    ``seed``: the same relative pose, but src out of its source shape's own frame, where
+    datagen makes it and no user's scan is. ``meta["frame_deg"]`` records it."""
+    rng = np.random.default_rng([seed, 13])
+    for p in pairs:
+        t = turn_frame(
+            {"src": p.src, "tgt": p.tgt, "pose": p.pose, "shape": p.shape},
+            random_turn(rng, max_deg),
+        )
+        meta = {**p.meta, "frame_deg": max_deg}
+        yield dataclasses.replace(
+            p, src=t["src"], tgt=t["tgt"], pose=t["pose"], shape=t["shape"], meta=meta
+        )
 
 
 def shard_pairs(spec: str, limit: int | None) -> tuple[Iterator[EvalPair], dict | None]:

@@ -52,6 +52,10 @@ class EvalConfig:
     baseline: BaselineParams = field(default_factory=BaselineParams)
     workers: int = 2
     seed: int = 0
+    # Each test pair seen in a frame turned by up to this many degrees about a random axis, both
+    # clouds alike (pipelines.eval_pairs.turned_frames): src out of its shape's own frame, as a
+    # user's scan is. 0: the pairs as made.
+    frame_deg: float = 0.0
     figures: int = 3  # pairs drawn in the report
     out: str = "runs/evaluate"
     cache: str | None = None  # registry downloads (default: OUT/.models)

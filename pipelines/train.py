@@ -84,6 +84,11 @@ class TrainConfig:
     later_pass_share: float = 0.0
     later_pass_deg: float = 20.0
     later_pass_offset: float = 0.1
+    # Augmentation: each training pair seen in a frame turned by up to this many degrees about a
+    # random axis, both clouds alike (rocnet.data.RandomFrames): the relative pose keeps its
+    # angle, but src leaves its source shape's own frame, as a user's scans are in no shape's
+    # frame. 0: none (src in the shape's frame, as datagen makes it).
+    frame_deg: float = 0.0
 
 
 def lr_at(step: int, total: int, cfg: TrainConfig) -> float:
@@ -185,6 +190,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> int:
             if cfg.later_pass_share > 0
             else None
         ),
+        frame_deg=cfg.frame_deg,
     )
     consumed = state.step * cfg.grad_accum
     batches = take(itertools.islice(stream, consumed, None), (steps - state.step) * cfg.grad_accum)

@@ -137,6 +137,37 @@ class RandomTurns:
         return turn_target(sample, random_turn(self.rng, self.max_angle_deg))
 
 
+def turn_frame(sample: dict, rotation: np.ndarray) -> dict:
+    """The sample seen in another frame: both clouds (points, and normals and the whole object
+    where it has them) turned by one (3, 3) ``rotation`` about the frame's origin, the pose
+    conjugated (G pose G^-1), the matches kept. The relative rotation keeps its angle; only the
+    frame that both clouds share changes, so src is no longer in its source shape's own frame."""
+    turn = make_transform(rotation, np.zeros(3))
+    out = dict(sample)
+    for k in ("src", "tgt", "shape"):
+        if sample.get(k) is not None:
+            out[k] = apply_transform(sample[k], turn).astype(sample[k].dtype)
+    for k in ("src_normals", "tgt_normals"):
+        if k in sample:
+            out[k] = (sample[k] @ rotation.T).astype(sample[k].dtype)
+    out["pose"] = turn @ sample["pose"] @ turn.T
+    return out
+
+
+class RandomFrames:
+    """A webdataset map stage: each sample seen in a frame turned by ``random_turn(max_angle_deg)``
+    (``turn_frame``), from one seeded generator, as ``RandomTurns``."""
+
+    def __init__(self, max_angle_deg: float, seed: int):
+        if not 0 < max_angle_deg <= 180:
+            raise ValueError(f"frame_deg must be in (0, 180] degrees, got {max_angle_deg}")
+        self.max_angle_deg = max_angle_deg
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, sample: dict) -> dict:
+        return turn_frame(sample, random_turn(self.rng, self.max_angle_deg))
+
+
 def move_source(sample: dict, start: np.ndarray) -> dict:
     """The sample with its source moved by (4, 4) ``start``, as a later network pass moves it
     (``rocnet.registration.match_and_pose``): points, normals and the whole object move, the
@@ -248,6 +279,7 @@ def reader(
     normalize: bool = False,
     turn_deg: float = 0.0,
     later_pass: tuple[float, float, float] | None = None,
+    frame_deg: float = 0.0,
 ) -> Iterable[dict]:
     """A webdataset pipeline over ``urls`` (local paths or ``pipe:`` URLs) -> batches.
 
@@ -261,13 +293,16 @@ def reader(
     target by up to that many degrees about a random axis (``RandomTurns``), seeded by
     (seed, rank). ``later_pass`` = (share, max degrees, max offset) (training augmentation)
     poses that share of the pairs as a later network pass sees them, after the turns
-    (``LaterPasses``), seeded by (seed, rank) as well.
+    (``LaterPasses``), seeded by (seed, rank) as well. ``frame_deg > 0`` (training
+    augmentation, or an evaluation in other frames) then turns each pair as a whole, both clouds
+    by one rotation of up to that many degrees (``RandomFrames``), seeded by (seed, rank).
     """
     import webdataset as wds
 
     stats = stats if stats is not None else ReadStats()
-    if not 0 <= turn_deg <= 180:
-        raise ValueError(f"turn_deg must be in [0, 180] degrees, got {turn_deg}")
+    for name, deg in (("turn_deg", turn_deg), ("frame_deg", frame_deg)):
+        if not 0 <= deg <= 180:
+            raise ValueError(f"{name} must be in [0, 180] degrees, got {deg}")
     if not urls:
         raise ValueError("no shards to read")
     if resampled:
@@ -286,6 +321,11 @@ def reader(
         *([wds.map(normalise_sample)] if normalize else []),
         *([wds.map(RandomTurns(turn_deg, seed * 1_000_003 + rank))] if turn_deg > 0 else []),
         *([wds.map(LaterPasses(*later_pass, seed * 1_000_003 + rank + 7))] if later_pass else []),
+        *(
+            [wds.map(RandomFrames(frame_deg, seed * 1_000_003 + rank + 13))]
+            if frame_deg > 0
+            else []
+        ),
         wds.batched(batch_size, collation_fn=collate, partial=not resampled),
     ]
     pipeline = wds.DataPipeline(*stages)

@@ -19,7 +19,7 @@ from datagen.pairs import ProtocolParams, make_pair
 from datagen.shapes import make_shape
 from datagen.shards import pair_sample, write_shard
 from datagen.sources import SourceConfig, SourceShape
-from pipelines.eval_pairs import generated_pairs
+from pipelines.eval_pairs import generated_pairs, test_pairs
 from pipelines.evaluate import EvalConfig, evaluate
 from pipelines.faults import EVAL_KILL_AT
 from pipelines.promotion import decide_promotion
@@ -426,6 +426,33 @@ def test_pairs_a_shape_cannot_make_are_skipped_and_reported_not_fatal():
     skipped = manifest["skipped_pairs"]
     assert len(made) + len(skipped) == 4
     assert all("virtual_scan" in name and "points" in why for name, why in skipped)
+
+
+def test_frame_deg_evaluates_the_same_pairs_in_turned_frames():
+    """`rocnet evaluate ... frame_deg=180`: each pair's clouds and whole object turned by one
+    rotation, the true pose conjugated: every true match still true, the same relative
+    rotation, src out of its shape's frame; out of range is refused before any pair is read."""
+    from scipy.spatial import cKDTree
+
+    base = EvalConfig(
+        data="clean,partial", pairs=3, params=SMALL, source=SourceConfig(count=3, seed=3)
+    )
+    plain = list(test_pairs(base)[0])
+    turned = list(test_pairs(dataclasses.replace(base, frame_deg=180))[0])
+    assert [p.id for p in turned] == [p.id for p in plain]
+    for a, b in zip(plain, turned, strict=True):
+        assert b.meta["frame_deg"] == 180
+        assert not np.allclose(a.src, b.src, atol=1e-3)
+        for p in (a, b):
+            rows, cols = p.corr.T
+            moved = apply_transform(p.src[rows], p.pose)
+            assert np.abs(moved - p.tgt[cols]).max() < 1e-4  # clean and partial: the same points
+        near = [cKDTree(p.shape).query(p.src)[0] for p in (a, b)]  # the object moved with src
+        np.testing.assert_allclose(near[1], near[0], atol=1e-5)
+        angle = Rotation.from_matrix(a.pose[:3, :3]).magnitude()
+        assert Rotation.from_matrix(b.pose[:3, :3]).magnitude() == pytest.approx(angle)
+    with pytest.raises(ValueError, match="frame_deg must be in"):
+        test_pairs(dataclasses.replace(base, frame_deg=-5))
 
 
 def test_real_scans_of_a_new_object_are_paired_where_they_overlap(tmp_path):

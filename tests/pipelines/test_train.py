@@ -400,14 +400,16 @@ def test_a_killed_rank_is_restarted_and_resumes_the_same_run_with_the_same_losse
     """SIGKILL rank 1 at step 10, after the step-6 checkpoint and after rank 0 sent the metrics
     of steps 0-9; torchrun restarts the workers (--max-restarts), they resume from the
     checkpoint in the same MLflow run, which holds every step once, and the losses of steps
-    6-11 match an uninterrupted run with the same seed, targets turned and half the pairs
-    posed as later passes alike (turn_deg, later_pass_share)."""
+    6-11 match an uninterrupted run with the same seed, targets turned, half the pairs posed
+    as later passes and every pair seen in a turned frame alike (turn_deg, later_pass_share,
+    frame_deg)."""
     common = (
         "steps=12",
         "checkpoint_every=6",
         "val_every=0",
         "turn_deg=60",
         "later_pass_share=0.5",
+        "frame_deg=180",
     )
     straight = train(data, "straight", *common)
     assert straight.returncode == 0, straight.stderr[-3000:]

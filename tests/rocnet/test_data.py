@@ -172,3 +172,28 @@ def test_shards_that_are_not_there_or_not_shards_are_named(tmp_path):
         shard_urls(str(junk))
     with pytest.raises(ValueError, match=r"nowhere.*no such folder, shard or URL list"):
         shard_urls(str(tmp_path / "nowhere"))
+
+
+def test_pairs_seen_in_turned_frames_keep_their_matches_relative_pose_and_object(shard):
+    """TrainConfig.frame_deg: both clouds (points, normals, the whole object) turned by one
+    rotation about the normalised frame's origin; every true match still true, the relative
+    rotation's angle kept, the same turns for a seed."""
+    plain, turned = read(shard), read(shard, frame_deg=180, seed=3)
+    again = read(shard, frame_deg=180, seed=3)
+    angles = []
+    for a, b, c in zip(plain, turned, again, strict=True):
+        np.testing.assert_array_equal(b["src"], c["src"])
+        np.testing.assert_allclose(match_residual(a), match_residual(b), atol=1e-5)
+        pa, pb = a["pose"][0].numpy(), b["pose"][0].numpy()
+        assert rotation_angle_deg(pb[:3, :3]) == pytest.approx(rotation_angle_deg(pa[:3, :3]))
+        frame = kabsch(a["src"][0].numpy(), b["src"][0].numpy())  # one rotation, no shift
+        np.testing.assert_allclose(frame[:3, 3], 0, atol=1e-5)
+        for k in ("src", "tgt"):
+            np.testing.assert_allclose(apply_transform(a[k][0].numpy(), frame), b[k][0], atol=1e-4)
+            normals = a[f"{k}_normals"][0].numpy() @ frame[:3, :3].T
+            np.testing.assert_allclose(normals, b[f"{k}_normals"][0], atol=1e-4)
+        np.testing.assert_allclose(apply_transform(a["shape"][0], frame), b["shape"][0], atol=1e-4)
+        angles.append(rotation_angle_deg(frame[:3, :3]))
+    assert min(angles) > 1 and max(angles) <= 180 + 1e-4
+    with pytest.raises(ValueError, match="frame_deg must be in"):
+        reader(shard, frame_deg=200)
