@@ -123,20 +123,6 @@ def turn_target(sample: dict, rotation: np.ndarray) -> dict:
     return out
 
 
-class RandomTurns:
-    """A webdataset map stage: each sample's target turned by ``random_turn(max_angle_deg)``,
-    from one seeded generator, so a stream read again from its start turns alike."""
-
-    def __init__(self, max_angle_deg: float, seed: int):
-        if not 0 < max_angle_deg <= 180:
-            raise ValueError(f"turn_deg must be in (0, 180] degrees, got {max_angle_deg}")
-        self.max_angle_deg = max_angle_deg
-        self.rng = np.random.default_rng(seed)
-
-    def __call__(self, sample: dict) -> dict:
-        return turn_target(sample, random_turn(self.rng, self.max_angle_deg))
-
-
 def turn_frame(sample: dict, rotation: np.ndarray) -> dict:
     """The sample seen in another frame: both clouds (points, and normals and the whole object
     where it has them) turned by one (3, 3) ``rotation`` about the frame's origin, the pose
@@ -154,18 +140,34 @@ def turn_frame(sample: dict, rotation: np.ndarray) -> dict:
     return out
 
 
-class RandomFrames:
-    """A webdataset map stage: each sample seen in a frame turned by ``random_turn(max_angle_deg)``
-    (``turn_frame``), from one seeded generator, as ``RandomTurns``."""
+class RandomTurns:
+    """A webdataset map stage: each sample's target turned by ``random_turn(max_angle_deg)``
+    (``turn_target``), from one seeded generator, so a stream read again from its start turns
+    alike. ``RandomFrames`` turns whole pairs the same way."""
+
+    key = "turn_deg"  # the setting named in errors
 
     def __init__(self, max_angle_deg: float, seed: int):
         if not 0 < max_angle_deg <= 180:
-            raise ValueError(f"frame_deg must be in (0, 180] degrees, got {max_angle_deg}")
+            raise ValueError(f"{self.key} must be in (0, 180] degrees, got {max_angle_deg}")
         self.max_angle_deg = max_angle_deg
         self.rng = np.random.default_rng(seed)
 
+    def turn(self, sample: dict, rotation: np.ndarray) -> dict:
+        return turn_target(sample, rotation)
+
     def __call__(self, sample: dict) -> dict:
-        return turn_frame(sample, random_turn(self.rng, self.max_angle_deg))
+        return self.turn(sample, random_turn(self.rng, self.max_angle_deg))
+
+
+class RandomFrames(RandomTurns):
+    """A webdataset map stage: each sample seen in a frame turned by
+    ``random_turn(max_angle_deg)`` (``turn_frame``), seeded as ``RandomTurns``."""
+
+    key = "frame_deg"
+
+    def turn(self, sample: dict, rotation: np.ndarray) -> dict:
+        return turn_frame(sample, rotation)
 
 
 def move_source(sample: dict, start: np.ndarray) -> dict:

@@ -81,6 +81,17 @@ def found_nothing(t: np.ndarray) -> bool:
     return bool(np.array_equal(t, np.eye(4)))
 
 
+def feature_neighbours(fa, fb, k: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nearest neighbours in feature space of Open3D features fa (33, N) among fb (33, M) ->
+    (the k nearest tgt rows of each src row (N, k), their feature distances (N, k), the src
+    rows whose nearest is mutual)."""
+    ta, tb = np.asarray(fa.data).T, np.asarray(fb.data).T
+    dist, near = cKDTree(tb).query(ta, k=k)
+    near, dist = near.reshape(len(ta), k), dist.reshape(len(ta), k)
+    _, back = cKDTree(ta).query(tb)
+    return near, dist, np.nonzero(back[near[:, 0]] == np.arange(len(ta)))[0]
+
+
 def fpfh_ransac(
     src: np.ndarray, tgt: np.ndarray, p: BaselineParams, pose: PoseConfig | None = None
 ) -> np.ndarray:
@@ -118,12 +129,8 @@ def fpfh_pose(
     t = np.asarray(result.transformation)
     if found_nothing(t):
         return t, 0.0
-    ta, tb = np.asarray(fa.data).T, np.asarray(fb.data).T
     k = min(pose.candidates, len(tgt)) if pose is not None else 1
-    _, near = cKDTree(tb).query(ta, k=k)
-    near = near.reshape(len(src), k)
-    _, back = cKDTree(ta).query(tb)
-    mutual = np.nonzero(back[near[:, 0]] == np.arange(len(src)))[0]
+    near, _, mutual = feature_neighbours(fa, fb, k)
     moved = apply_transform(src[mutual], t)
     share = np.linalg.norm(moved - tgt[near[mutual, 0]], axis=1) < dist
     share = float(share.mean()) if len(mutual) else 0.0
