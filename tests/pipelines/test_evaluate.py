@@ -19,7 +19,8 @@ from datagen.pairs import ProtocolParams, make_pair
 from datagen.shapes import make_shape
 from datagen.shards import pair_sample, write_shard
 from datagen.sources import SourceConfig, SourceShape
-from pipelines.eval_pairs import generated_pairs, test_pairs
+from pipelines.eval_pairs import generated_pairs
+from pipelines.eval_pairs import test_pairs as pairs_to_score  # not a test
 from pipelines.evaluate import EvalConfig, evaluate
 from pipelines.faults import EVAL_KILL_AT
 from pipelines.promotion import decide_promotion
@@ -437,8 +438,8 @@ def test_frame_deg_evaluates_the_same_pairs_in_turned_frames():
     base = EvalConfig(
         data="clean,partial", pairs=3, params=SMALL, source=SourceConfig(count=3, seed=3)
     )
-    plain = list(test_pairs(base)[0])
-    turned = list(test_pairs(dataclasses.replace(base, frame_deg=180))[0])
+    plain = list(pairs_to_score(base)[0])
+    turned = list(pairs_to_score(dataclasses.replace(base, frame_deg=180))[0])
     assert [p.id for p in turned] == [p.id for p in plain]
     for a, b in zip(plain, turned, strict=True):
         assert b.meta["frame_deg"] == 180
@@ -452,7 +453,7 @@ def test_frame_deg_evaluates_the_same_pairs_in_turned_frames():
         angle = Rotation.from_matrix(a.pose[:3, :3]).magnitude()
         assert Rotation.from_matrix(b.pose[:3, :3]).magnitude() == pytest.approx(angle)
     with pytest.raises(ValueError, match="frame_deg must be in"):
-        test_pairs(dataclasses.replace(base, frame_deg=-5))
+        pairs_to_score(dataclasses.replace(base, frame_deg=-5))
 
 
 def test_real_scans_of_a_new_object_are_paired_where_they_overlap(tmp_path):
