@@ -114,6 +114,9 @@ def test_the_scored_generated_shapes_are_in_no_training_set(script):
         for c in text.split("rocnet evaluate")[1:]
         if (m := re.search(r"source\.seed=(\d+)", c))
     }
+    # dense_views.sh names its seed sets once (DENSE_SET): primitive, organic, organic cut views
+    for m in re.finditer(r"prim=(\d+) organic=(\d+) cut=(\d+)", text):
+        drawn |= {("primitives", int(m[1])), ("organic", int(m[2])), ("organic", int(m[3]))}
     assert {f for f, _ in drawn} == {"primitives", "organic"}, "both families, by seed"
     made = datagen_by_out("scans") | datagen_by_out("pretrained")
     trained = {source_key(made[s]) for f in RUN_FOLDERS for _, train, _ in runs(f) for s in train}
