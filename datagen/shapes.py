@@ -31,7 +31,7 @@ import numpy as np
 import open3d as o3d
 from scipy.spatial.transform import Rotation
 
-from rocnet.geometry import sample_surface
+from rocnet.geometry import sample_surface, unit_sphere
 
 PRIMITIVES = ("box", "cylinder", "cone", "torus", "sphere", "arrow", "tetrahedron", "octahedron")
 NUM_CATEGORIES = 24  # per family
@@ -119,7 +119,10 @@ def make_shape(
         parts.append((v @ rot.T + centre + rng.normal(scale=0.08, size=3), f))
     points = sample_surface(*_merged(parts), num_points, rng)
     return Shape(
-        _unit(points), category=category, name=f"{FAMILIES['primitives']}{category:02d}", seed=seed
+        unit_sphere(points),
+        category=category,
+        name=f"{FAMILIES['primitives']}{category:02d}",
+        seed=seed,
     )
 
 
@@ -135,12 +138,6 @@ def _jittered(d: np.ndarray, scale: float, rng: np.random.Generator) -> np.ndarr
     """The unit direction d (3,) moved by Gaussian noise of ``scale``, unit again."""
     d = d + rng.normal(scale=scale, size=3)
     return d / np.linalg.norm(d)
-
-
-def _unit(points: np.ndarray) -> np.ndarray:
-    """(P, 3) centred and scaled into the unit sphere."""
-    points = points - points.mean(0)
-    return points / np.linalg.norm(points, axis=1).max()
 
 
 def organic_recipe(
@@ -197,7 +194,10 @@ def _organic_shape(category: int, seed: int, num_points: int) -> Shape:
     vertices = vertices * rng.uniform(0.85, 1.15, size=3)
     points = sample_surface(vertices, triangles, num_points, rng)
     return Shape(
-        _unit(points), category=category, name=f"{FAMILIES['organic']}{category:02d}", seed=seed
+        unit_sphere(points),
+        category=category,
+        name=f"{FAMILIES['organic']}{category:02d}",
+        seed=seed,
     )
 
 
@@ -231,7 +231,10 @@ def _detailed_shape(category: int, seed: int, num_points: int) -> Shape:
     r = np.maximum(r + _relief(u, np.random.default_rng([category, seed, 3])), 0.3)
     points = sample_surface(u * r[:, None] * stretch, triangles, num_points, rng)
     return Shape(
-        _unit(points), category=category, name=f"{FAMILIES['detailed']}{category:02d}", seed=seed
+        unit_sphere(points),
+        category=category,
+        name=f"{FAMILIES['detailed']}{category:02d}",
+        seed=seed,
     )
 
 
@@ -307,7 +310,10 @@ def _composite_shape(category: int, seed: int, num_points: int) -> Shape:
     rng = np.random.default_rng([category, seed, 6])
     points = composite_surface(composite_blobs(category, seed), num_points, rng)
     return Shape(
-        _unit(points), category=category, name=f"{FAMILIES['composite']}{category:02d}", seed=seed
+        unit_sphere(points),
+        category=category,
+        name=f"{FAMILIES['composite']}{category:02d}",
+        seed=seed,
     )
 
 
@@ -376,5 +382,8 @@ def _sculpted_shape(category: int, seed: int, num_points: int) -> Shape:
         parts.append(rooted(torus, d))
     points = sample_surface(*_merged(parts), num_points, rng)
     return Shape(
-        _unit(points), category=category, name=f"{FAMILIES['sculpted']}{category:02d}", seed=seed
+        unit_sphere(points),
+        category=category,
+        name=f"{FAMILIES['sculpted']}{category:02d}",
+        seed=seed,
     )

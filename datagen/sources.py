@@ -17,7 +17,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from datagen.shapes import FAMILIES, NUM_CATEGORIES, make_shape
-from rocnet.geometry import make_transform
+from rocnet.geometry import make_transform, unit_sphere
 from rocnet.io import SUPPORTED, read_points
 
 # "scans": range scans with a Stanford .conf (``load_scans``); "bunny" is its first name.
@@ -164,7 +164,12 @@ def unseen_categories(shapes: list[SourceShape], split: str) -> list[SourceShape
 
 
 def load_folder(folder: str | Path):
-    """Every supported file under ``folder`` (recursively); the sub-folder is the category."""
+    """Every supported file under ``folder`` (recursively); the sub-folder is the category.
+
+    Each cloud is centred and scaled into the unit sphere (``unit_sphere``), whatever its unit:
+    the synthetic protocols' noise, translations and ground-truth radius are in those units, as
+    for ModelNet40 and the generated shapes (a scan in millimetres would otherwise get noise of
+    0.01 mm and no true match within 0.05 mm)."""
     folder = Path(folder)
     shapes, skipped = [], []
     files = sorted(p for p in folder.rglob("*") if p.suffix.lower() in SUPPORTED and p.is_file())
@@ -177,7 +182,9 @@ def load_folder(folder: str | Path):
             skipped.append((name, str(e)))
             continue
         cat = path.parent.relative_to(folder).as_posix()
-        shapes.append(SourceShape(pts.astype(np.float32), name, categories.index(cat), cat))
+        shapes.append(
+            SourceShape(unit_sphere(pts).astype(np.float32), name, categories.index(cat), cat)
+        )
     return shapes, skipped
 
 

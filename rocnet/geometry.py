@@ -51,6 +51,13 @@ def object_radius(points: np.ndarray) -> float:
     return float(np.linalg.norm(points - points.mean(0), axis=1).max())
 
 
+def unit_sphere(points: np.ndarray) -> np.ndarray:
+    """(P, 3) centred on the centroid and scaled so the furthest point is at 1, as ModelNet40
+    and the generated shapes are: the units the synthetic protocols' parameters are in."""
+    points = points - points.mean(0)
+    return points / np.linalg.norm(points, axis=1).max()
+
+
 def collinear(points: np.ndarray, tol: float = 1e-6) -> bool:
     """Whether (N, 3) points lie on one line (to ``tol`` of their spread): no rigid pose
     between two such clouds is determined, the turn about the line being free."""

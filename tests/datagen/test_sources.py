@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from datagen.pairs import ProtocolParams, make_real_pair
+from datagen.pairs import ProtocolParams, make_pair, make_real_pair
 from datagen.shards import real_pair
 from datagen.sources import (
     load_folder,
@@ -78,6 +78,28 @@ def test_user_folder_with_a_bad_file(tmp_path):
     shapes, skipped = load_folder(tmp_path)
     assert sorted(s.name for s in shapes) == ["chairs/a.npy", "chairs/b.txt"]
     assert skipped[0][0] == "broken.ply" and "PLY" in skipped[0][1]
+
+
+def test_a_folder_scan_in_millimetres_gives_the_pairs_of_its_unit_sphere_twin(tmp_path):
+    # The synthetic protocols' noise, poses and ground-truth radius are in unit-sphere units;
+    # a user's scan in millimetres, far from the origin, must give the same pairs as its twin.
+    rng = np.random.default_rng(0)
+    unit = rng.normal(size=(3000, 3)) * [1.0, 0.6, 0.3]
+    unit = (unit - unit.mean(0)) / np.linalg.norm(unit - unit.mean(0), axis=1).max()
+    (tmp_path / "mm").mkdir()
+    (tmp_path / "unit").mkdir()
+    np.save(tmp_path / "mm" / "scan.npy", unit * 250.0 + [4000.0, -1200.0, 800.0])
+    np.save(tmp_path / "unit" / "scan.npy", unit)
+    (mm,), _ = load_folder(tmp_path / "mm")
+    (twin,), _ = load_folder(tmp_path / "unit")
+    assert np.abs(mm.points.mean(0)).max() < 1e-5
+    assert np.linalg.norm(mm.points, axis=1).max() == pytest.approx(1.0, abs=1e-5)
+    np.testing.assert_allclose(mm.points, twin.points, atol=1e-5)
+    for protocol in ("low_overlap_independent", "partial_noise"):
+        a = make_pair(mm.points, protocol, np.random.default_rng(1))
+        b = make_pair(twin.points, protocol, np.random.default_rng(1))
+        assert len(a.corr) > 100 and len(a.corr) == len(b.corr)
+        np.testing.assert_allclose(a.src, b.src, atol=1e-4)
 
 
 def test_generated_shapes_are_deterministic_and_symmetric_ones_are_tagged():
