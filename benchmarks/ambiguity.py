@@ -19,13 +19,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 import open3d as o3d  # noqa: E402
-import torch  # noqa: E402
-from common import machine, print_table  # noqa: E402
-from validate_candidates import named  # noqa: E402
+from common import (  # noqa: E402
+    add_checkpoint_and_val,
+    checkpoint,
+    machine,
+    print_table,
+)
 
 from pipelines.eval_pairs import shard_pairs  # noqa: E402
 from rocnet.evaluation import INLIER_RATIO, RELATIVE_RECALLS, evaluate_pair  # noqa: E402
-from rocnet.model import RoCNet  # noqa: E402
 
 BINS = (5.0, 10.0, 20.0, 45.0, 180.1)  # rotation error (degrees) of the misses
 
@@ -40,12 +42,9 @@ def fitness(src: np.ndarray, tgt: np.ndarray, transform: np.ndarray, distance: f
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--model", default="rocnet/weights/rocnet-small.pt", help="a checkpoint")
-    p.add_argument("--val", type=named, action="append", required=True, help="NAME=shards,...")
-    p.add_argument("--pairs", type=int, default=256)
+    add_checkpoint_and_val(p, 256, model="rocnet/weights/rocnet-small.pt")
     args = p.parse_args()
-    torch.set_num_threads(1)
-    models = {"rocnet": RoCNet.from_checkpoint(args.model).eval()}
+    models = {"rocnet": checkpoint(args.model)}
     deg, dist = RELATIVE_RECALLS[0]
     table = []
     for set_name, shards in args.val:

@@ -16,25 +16,24 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import torch  # noqa: E402
-from common import machine, print_table  # noqa: E402
-from validate_candidates import named  # noqa: E402
+from common import (  # noqa: E402
+    add_checkpoint_and_val,
+    checkpoint,
+    machine,
+    print_table,
+)
 
 from pipelines.eval_pairs import shard_pairs  # noqa: E402
 from rocnet.config import PoseConfig  # noqa: E402
 from rocnet.evaluation import aggregate, evaluate_pair  # noqa: E402
-from rocnet.model import RoCNet  # noqa: E402
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--model", default="rocnet/weights/rocnet-small.pt", help="a checkpoint")
-    p.add_argument("--val", type=named, action="append", required=True, help="NAME=shards,...")
+    add_checkpoint_and_val(p, 64, model="rocnet/weights/rocnet-small.pt")
     p.add_argument("--passes", type=int, nargs="+", default=[1, 2, 3])
-    p.add_argument("--pairs", type=int, default=64)
     args = p.parse_args()
-    torch.set_num_threads(1)
-    models = {"rocnet": RoCNet.from_checkpoint(args.model).eval()}
+    models = {"rocnet": checkpoint(args.model)}
     rows = []
     for set_name, shards in args.val:
         pairs = list(shard_pairs(shards, args.pairs)[0])

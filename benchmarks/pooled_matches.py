@@ -15,7 +15,6 @@ each kind.
 from __future__ import annotations
 
 import argparse
-import itertools
 import sys
 from pathlib import Path
 
@@ -23,13 +22,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
-from common import machine, print_table  # noqa: E402
+from common import (  # noqa: E402
+    add_checkpoint_and_val,
+    checkpoint,
+    machine,
+    print_table,
+    val_batches,
+)
 from support_signal import right  # noqa: E402
-from validate_candidates import named  # noqa: E402
 
 from pipelines.validation import inputs  # noqa: E402
 from rocnet.config import PoseConfig  # noqa: E402
-from rocnet.data import reader, shard_urls  # noqa: E402
 from rocnet.fpfh import BaselineParams, feature_neighbours, featured  # noqa: E402
 from rocnet.geometry import apply_transform  # noqa: E402
 from rocnet.model import RoCNet  # noqa: E402
@@ -70,19 +73,13 @@ def pooled(batch, model: RoCNet, pose: PoseConfig, count: int) -> list[int]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--model", required=True, help="a checkpoint")
-    p.add_argument("--val", type=named, action="append", required=True, help="NAME=shards,...")
-    p.add_argument("--pairs", type=int, default=128)
+    add_checkpoint_and_val(p, 128)
     p.add_argument("--fpfh", type=int, default=256, help="FPFH matches pooled, at most")
     args = p.parse_args()
-    torch.set_num_threads(1)
-    model = RoCNet.from_checkpoint(args.model).eval()
+    model = checkpoint(args.model)
     pose, table = PoseConfig(), []
     for name, shards in args.val:
-        batches = reader(shard_urls(shards)[0], batch_size=1, normalize=True)
-        a = np.array(
-            [pooled(b, model, pose, args.fpfh) for b in itertools.islice(batches, args.pairs)]
-        )
+        a = np.array([pooled(b, model, pose, args.fpfh) for b in val_batches(shards, args.pairs)])
         table.append(
             [
                 name,

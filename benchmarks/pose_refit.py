@@ -11,7 +11,6 @@ the median time of the pose stage per pair, one Markdown table, a row per set an
 from __future__ import annotations
 
 import argparse
-import itertools
 import statistics
 import sys
 import time
@@ -21,14 +20,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
-from common import machine, print_table  # noqa: E402
-from validate_candidates import named  # noqa: E402
+from common import (  # noqa: E402
+    add_checkpoint_and_val,
+    checkpoint,
+    machine,
+    print_table,
+    val_batches,
+)
 
 from pipelines.validation import inputs  # noqa: E402
 from rocnet.config import PoseConfig, load_config  # noqa: E402
-from rocnet.data import reader, shard_urls  # noqa: E402
 from rocnet.metrics import registration_metrics  # noqa: E402
-from rocnet.model import RoCNet  # noqa: E402
 from rocnet.registration import pose_from_assignment  # noqa: E402
 
 
@@ -46,20 +48,16 @@ def variant(text: str) -> tuple[str, PoseConfig]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--model", required=True, help="a checkpoint")
-    p.add_argument("--val", type=named, action="append", required=True, help="NAME=shards,...")
+    add_checkpoint_and_val(p, 256)
     p.add_argument("--variant", type=variant, action="append", required=True, help="NAME=k=v,...")
-    p.add_argument("--pairs", type=int, default=256)
     args = p.parse_args()
-    torch.set_num_threads(1)
-    model = RoCNet.from_checkpoint(args.model).eval()
+    model = checkpoint(args.model)
     rows = []
     for set_name, shards in args.val:
-        urls = shard_urls(shards)[0]
         estimates = {name: [] for name, _ in args.variant}
         times = {name: [] for name, _ in args.variant}
         truths = []
-        for batch in itertools.islice(reader(urls, batch_size=1, normalize=True), args.pairs):
+        for batch in val_batches(shards, args.pairs):
             with torch.inference_mode():
                 log_assignment = model(**inputs(batch, torch.device("cpu")))["log_assignment"]
             src, tgt = batch["src"][0].numpy(), batch["tgt"][0].numpy()

@@ -25,9 +25,12 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
-import torch  # noqa: E402
-from common import machine, print_table  # noqa: E402
-from validate_candidates import named  # noqa: E402
+from common import (  # noqa: E402
+    add_checkpoint_and_val,
+    checkpoint,
+    machine,
+    print_table,
+)
 
 from pipelines.eval_pairs import shard_pairs  # noqa: E402
 from rocnet.config import PoseConfig  # noqa: E402
@@ -94,16 +97,13 @@ def chosen_right(row: dict, pose: PoseConfig) -> tuple[bool, bool]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--model", default="rocnet/weights/rocnet-small.pt", help="a checkpoint")
-    p.add_argument("--val", type=named, action="append", required=True, help="NAME=shards,...")
-    p.add_argument("--pairs", type=int, default=96, help="the first pairs of each set")
+    add_checkpoint_and_val(p, 96, model="rocnet/weights/rocnet-small.pt")
     p.add_argument("--skip", type=int, default=0, help="pairs of each set passed over first")
     p.add_argument("--margins", type=float, nargs="+", default=[1.0, 1.5, 2.0])
     p.add_argument("--gates", type=float, nargs="+", default=[1.0, 0.5, 0.4, 0.3, 0.2])
     p.add_argument("--csv", type=Path, help="also write each pair's measurements here")
     args = p.parse_args()
-    torch.set_num_threads(1)
-    model = RoCNet.from_checkpoint(args.model).eval()
+    model = checkpoint(args.model)
     rules = [("no search", PoseConfig())] + [
         (
             f"margin {m:g}, gate {g:g}",

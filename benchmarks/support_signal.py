@@ -16,7 +16,6 @@ cloud is: whether it misses for the rotation between the clouds or for the views
 from __future__ import annotations
 
 import argparse
-import itertools
 import sys
 from pathlib import Path
 
@@ -24,13 +23,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
-from common import machine, print_table  # noqa: E402
+from common import (  # noqa: E402
+    add_checkpoint_and_val,
+    checkpoint,
+    machine,
+    print_table,
+    val_batches,
+)
 from scipy.spatial.transform import Rotation  # noqa: E402
-from validate_candidates import named  # noqa: E402
 
 from pipelines.validation import inputs  # noqa: E402
 from rocnet.config import PoseConfig  # noqa: E402
-from rocnet.data import reader, shard_urls  # noqa: E402
 from rocnet.geometry import apply_transform  # noqa: E402
 from rocnet.metrics import pair_errors  # noqa: E402
 from rocnet.model import RoCNet  # noqa: E402
@@ -94,18 +97,14 @@ def unit(rng) -> np.ndarray:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--model", required=True, help="a checkpoint")
-    p.add_argument("--val", type=named, action="append", required=True, help="NAME=shards,...")
-    p.add_argument("--pairs", type=int, default=128)
+    add_checkpoint_and_val(p, 128)
     p.add_argument("--off", type=float, default=15.0, help="degrees off the truth of the start")
     args = p.parse_args()
-    torch.set_num_threads(1)
-    model = RoCNet.from_checkpoint(args.model).eval()
+    model = checkpoint(args.model)
     pose, table, rng = PoseConfig(), [], np.random.default_rng(0)
     for name, shards in args.val:
-        batches = reader(shard_urls(shards)[0], batch_size=1, normalize=True)
         a = np.array(
-            [supports(b, model, pose, rng, args.off) for b in itertools.islice(batches, args.pairs)]
+            [supports(b, model, pose, rng, args.off) for b in val_batches(shards, args.pairs)]
         )
         miss = a[a[:, 0] == 0]
         table.append(

@@ -11,12 +11,17 @@ max + top K_c + RANSAC as ``register()`` does it). One Markdown table, a row per
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
-import torch
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from pipelines.validation import validate
-from rocnet.data import shard_urls
-from rocnet.model import RoCNet
+import torch  # noqa: E402
+from common import named  # noqa: E402
+
+from pipelines.validation import validate  # noqa: E402
+from rocnet.data import shard_urls  # noqa: E402
+from rocnet.model import RoCNet  # noqa: E402
 
 COLUMNS = (
     ("val_recall_5deg_0.05", "recall (5 deg, 0.05r)"),
@@ -24,13 +29,6 @@ COLUMNS = (
     ("val_rot_err_median", "median R error (deg)"),
     ("val_loss", "gap loss"),
 )
-
-
-def named(text: str) -> tuple[str, str]:
-    name, sep, value = text.partition("=")
-    if not sep or not name or not value:
-        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
-    return name, value
 
 
 def main() -> None:
